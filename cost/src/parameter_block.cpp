@@ -1,0 +1,62 @@
+#include "cost/parameter_block.h"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace hairceres {
+
+int FurParamIndexOf(std::string_view name) {
+  for (int i = 0; i < kNumFurParams; ++i) {
+    if (kFurParamNames[i] == name) return i;
+  }
+  return -1;
+}
+
+FurParams<double> FurParamsFromJson(const nlohmann::json& j, const std::string& source) {
+  if (!j.is_object()) throw ParamError(source + ": parameters must be a JSON object");
+  FurParams<double> p;
+  std::array<bool, kNumFurParams> seen{};
+  for (const auto& [key, value] : j.items()) {
+    const int i = FurParamIndexOf(key);
+    if (i < 0) throw ParamError(source + ": unknown parameter '" + key + "'");
+    if (!value.is_number()) throw ParamError(source + ": parameter '" + key + "' is not a number");
+    const double x = value.get<double>();
+    if (!std::isfinite(x)) throw ParamError(source + ": parameter '" + key + "' is not finite");
+    const ParamBounds& b = kFurParamBounds[i];
+    if (x < b.lower || x > b.upper) {
+      std::ostringstream msg;
+      msg << source << ": parameter '" << key << "' = " << x << " is outside its bounds ["
+          << b.lower << ", " << b.upper << "]";
+      throw ParamError(msg.str());
+    }
+    p[i] = x;
+    seen[i] = true;
+  }
+  for (int i = 0; i < kNumFurParams; ++i) {
+    if (!seen[i]) {
+      throw ParamError(source + ": missing parameter '" + std::string(kFurParamNames[i]) + "'");
+    }
+  }
+  return p;
+}
+
+FurParams<double> LoadFurParams(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ParamError(path + ": cannot open parameter file");
+  nlohmann::json j;
+  try {
+    in >> j;
+  } catch (const nlohmann::json::exception& e) {
+    throw ParamError(path + ": malformed JSON (" + std::string(e.what()) + ")");
+  }
+  return FurParamsFromJson(j, path);
+}
+
+nlohmann::json FurParamsToJson(const FurParams<double>& p) {
+  nlohmann::json j = nlohmann::json::object();
+  for (int i = 0; i < kNumFurParams; ++i) j[std::string(kFurParamNames[i])] = p[i];
+  return j;
+}
+
+}  // namespace hairceres

@@ -1,0 +1,243 @@
+// Yan's double-cylinder fur BCSDF (near-field in h), one templated evaluation
+// path for values (T = double) and the ten partial derivatives
+// (T = ceres::Jet<double, N>). The formulas as implemented and where they depart
+// from ../shared/spec/fur-model.md are in render/MODEL.md.
+#pragma once
+
+#include <array>
+#include <string_view>
+
+#include "render/bcsdf_math.h"
+#include "render/fur_params.h"
+#include "render/medulla_profiles.h"
+
+namespace hairceres {
+
+enum Lobe : int { kLobeR = 0, kLobeTT, kLobeTRT, kLobeTTs, kLobeTRTs, kNumLobes };
+inline constexpr std::array<std::string_view, kNumLobes> kLobeNames = {"R", "TT", "TRT", "TTs",
+                                                                      "TRTs"};
+using LobeMask = unsigned;
+constexpr LobeMask LobeBit(int lobe) { return 1u << lobe; }
+inline constexpr LobeMask kAllLobes = 0x1f;
+inline constexpr LobeMask kScatteredLobes = LobeBit(kLobeTTs) | LobeBit(kLobeTRTs);
+
+// |cos theta_i| is clamped here: S carries 1 / cos(theta_i) and eta_p grows as
+// 1 / cos(theta_i) at grazing incidence.
+inline constexpr double kMinCosTheta = 1e-6;
+
+// The geometry of one evaluation in the fiber frame (radians).
+struct BcsdfQuery {
+  double theta_i;  // longitudinal angle of the direction toward the light
+  double theta_o;  // longitudinal angle of the direction toward the viewer
+  double phi;      // phi_o - phi_i
+  double h;        // signed offset across the fiber, [-1, 1]
+};
+
+// What of the model runs: without medulla profiles the fiber has no medulla
+// (kappa = 0: the medulla neither scatters nor absorbs), as the spec's
+// "no medulla" effect.
+struct BcsdfConfig {
+  const MedullaProfiles* medulla = nullptr;
+  LobeMask lobes = kAllLobes;
+  bool has_medulla() const { return medulla != nullptr; }
+};
+
+template <typename T>
+struct BcsdfValue {
+  std::array<T, kNumLobes> lobes;  // each already carries 1 / cos(theta_i)
+  T total;
+};
+
+// Per-lobe longitudinal shifts of theta_i (in units of alpha) and variance
+// factors of beta_m^2: R, TT, TRT.
+inline constexpr std::array<double, 3> kTiltShift = {-2.0, 1.0, 3.0};
+inline constexpr std::array<double, 3> kVarianceScale = {1.0, 0.25, 2.25};
+
+// The quantities of one fiber crossing at (theta_i, h) that evaluation,
+// attenuations and sampling share.
+template <typename T>
+struct FiberCrossing {
+  T eta, sin_t, cos_t;  // longitudinal refraction
+  T eta_p;              // Bravais index of the normal plane
+  double gamma_i;
+  T gamma_t, cos_gamma_t;
+  T f, one_minus_f;                // cuticle reflectance with l layers
+  T sigma_ca, sigma_ms, sigma_ma;  // projected coefficients s / cos_t
+  T h_m;                           // impact parameter inside
+  bool medulla_hit = false;
+  T psi;     // asin(h_m / kappa), the medulla entry (when hit)
+  T d1, d2;  // cortex and medulla half-chords
+  std::array<T, 3> A;    // A_0, A_1, A_2
+  std::array<T, 2> A_s;  // A_s,1, A_s,2 without the medulla absorption exp(-kappa Lbar sigma_m_a')
+};
+
+template <typename T>
+FiberCrossing<T> ComputeCrossing(const FurParams<T>& p, bool with_medulla, double sin_theta_i,
+                                 double cos_theta_i, double h) {
+  using std::exp;
+  FiberCrossing<T> c;
+  c.eta = p.eta();
+  c.sin_t = sin_theta_i / c.eta;
+  c.cos_t = SafeSqrt(1.0 - c.sin_t * c.sin_t);
+  c.eta_p = SafeSqrt(c.eta * c.eta - sin_theta_i * sin_theta_i) / cos_theta_i;
+  c.gamma_i = std::asin(h);
+  c.h_m = h / c.eta_p;
+  c.gamma_t = SafeAsin(c.h_m);
+  c.cos_gamma_t = SafeSqrt(1.0 - c.h_m * c.h_m);
+
+  // Cuticle: per-polarisation thin-layer reflectance 2r / (1 + r), stable at
+  // r -> 1, then l layers by Stokes' formula.
+  T r_s, r_p;
+  FresnelDielectric(std::sqrt(std::max(0.0, 1.0 - h * h)), c.cos_gamma_t, c.eta_p, &r_s, &r_p);
+  const T F1 = 0.5 * (2.0 * r_s / (1.0 + r_s) + 2.0 * r_p / (1.0 + r_p));
+  const T layers_denominator = 1.0 + (p.l() - 1.0) * F1;
+  c.f = p.l() * F1 / layers_denominator;
+  // 1 - f from 1 - r~ = (1 - r) / (1 + r), so that it never rounds below 0.
+  c.one_minus_f = 0.5 * ((1.0 - r_s) / (1.0 + r_s) + (1.0 - r_p) / (1.0 + r_p)) / layers_denominator;
+
+  c.sigma_ca = p.sigma_c_a() / c.cos_t;
+  c.sigma_ms = p.sigma_m_s() / c.cos_t;
+  c.sigma_ma = p.sigma_m_a() / c.cos_t;
+
+  const T& kappa = p.kappa();
+  c.medulla_hit = with_medulla && std::abs(ScalarPart(c.h_m)) < ScalarPart(kappa);
+  if (c.medulla_hit) {
+    const T x = c.h_m / kappa;
+    c.psi = SafeAsin(x);
+    c.d2 = kappa * SafeSqrt(1.0 - x * x);
+  } else {
+    c.psi = T(0.0);
+    c.d2 = T(0.0);
+  }
+  c.d1 = c.cos_gamma_t - c.d2;
+
+  const T medulla_extinction = c.sigma_ma + c.sigma_ms;
+  const T transmittance = exp(-2.0 * c.d1 * c.sigma_ca - 2.0 * c.d2 * medulla_extinction);
+  const T& one_minus_f = c.one_minus_f;
+  c.A[0] = c.f;
+  c.A[1] = one_minus_f * one_minus_f * transmittance;
+  c.A[2] = c.A[1] * c.f * transmittance;
+  const T cortex_out = with_medulla ? T(1.0 - kappa) : T(0.0);
+  c.A_s[0] = one_minus_f * exp(-(c.d1 + cortex_out) * c.sigma_ca);
+  c.A_s[1] = one_minus_f * c.f *
+             exp(-(3.0 * c.d1 + cortex_out) * c.sigma_ca - 2.0 * c.d2 * medulla_extinction);
+  return c;
+}
+
+// Azimuthal centre of the unscattered lobe p.
+template <typename T>
+T LobeAzimuth(int p, const FiberCrossing<T>& c) {
+  return 2.0 * p * c.gamma_t - 2.0 * c.gamma_i + p * kPi;
+}
+
+// The argument of CN for scattered lobe p (1 = TT^s, 2 = TRT^s): phi relative
+// to the refracted entry direction, after the internal reflection for p = 2.
+template <typename T>
+T ScatteredAzimuth(int p, double phi, const FiberCrossing<T>& c) {
+  return WrapPi(phi - p * kPi - (c.gamma_t - c.gamma_i) - 2.0 * (p - 1) * c.gamma_t);
+}
+
+// Internal (refracted) z-components of the tilted entry propagation direction
+// and of the exit direction, the arguments of CMz.
+template <typename T>
+T MedullaEntryZ(const T& alpha_rad, double theta_i, const T& eta) {
+  using std::sin;
+  return -sin(theta_i - alpha_rad) / eta;
+}
+// The exit is not tilted (see MODEL.md): theta_o -> theta_o - alpha does not
+// map the sphere onto itself, and M_s would lose its normalisation by O(alpha).
+template <typename T>
+T MedullaExitZ(double theta_o, const T& eta) {
+  return std::sin(theta_o) / eta;
+}
+
+template <typename T>
+BcsdfValue<T> EvaluateBcsdf(const FurParams<T>& p, const BcsdfQuery& q, const BcsdfConfig& config) {
+  using std::cos;
+  using std::exp;
+  using std::sin;
+  using std::sqrt;
+  BcsdfValue<T> out;
+  for (T& lobe : out.lobes) lobe = T(0.0);
+
+  const double sin_i = std::sin(q.theta_i);
+  const double cos_i = std::max(std::cos(q.theta_i), kMinCosTheta);
+  const double sin_o = std::sin(q.theta_o);
+  const double cos_o = std::cos(q.theta_o);
+  const FiberCrossing<T> c = ComputeCrossing(p, config.has_medulla(), sin_i, cos_i, q.h);
+
+  const T alpha = p.alpha() * kDegToRad;
+  const T beta_m = p.beta_m() * kDegToRad;
+  const T beta_n = p.beta_n() * kDegToRad;
+  for (int lobe = 0; lobe < 3; ++lobe) {
+    if (!(config.lobes & LobeBit(lobe))) continue;
+    const T theta = q.theta_i + kTiltShift[lobe] * alpha;
+    const T M = Longitudinal(T(kVarianceScale[lobe] * beta_m * beta_m), sin(theta), cos(theta),
+                             sin_o, cos_o);
+    const T N = WrappedGaussian(q.phi - LobeAzimuth(lobe, c), T(beta_n * std::sqrt(lobe + 1.0)));
+    out.lobes[lobe] = M * c.A[lobe] * N;
+  }
+
+  if (c.medulla_hit && (config.lobes & kScatteredLobes)) {
+    const T& kappa = p.kappa();
+    const T s_cn = c.sigma_ms * kappa;
+    const std::array<T, 2> phi_q = {ScatteredAzimuth(1, q.phi, c), ScatteredAzimuth(2, q.phi, c)};
+    std::array<T, 2> cn;
+    T lbar;
+    config.medulla->EvalCN(s_cn, c.psi, p.g(), phi_q.data(), 2, cn.data(), &lbar);
+    // M_s: CMz over the internal exit z = sin(theta_o) / eta; the change of
+    // variable to the cos(theta_o) d theta_o measure is 1 / eta.
+    const T cm = config.medulla->EvalCMz(T(p.sigma_m_s() * kappa),
+                                         MedullaEntryZ(alpha, q.theta_i, c.eta), p.g(),
+                                         MedullaExitZ(q.theta_o, c.eta));
+    const T M_s = ScalarPart(cm) > 0.0 ? cm / c.eta : T(0.0);
+    const T medulla_absorption = exp(-kappa * lbar * c.sigma_ma);
+    for (int k = 0; k < 2; ++k) {
+      if (!(config.lobes & LobeBit(kLobeTTs + k))) continue;
+      // The interpolating spline may undershoot 0 near steep features: clamp.
+      if (ScalarPart(cn[k]) <= 0.0) continue;
+      out.lobes[kLobeTTs + k] = M_s * c.A_s[k] * medulla_absorption * cn[k];
+    }
+  }
+
+  out.total = T(0.0);
+  for (T& lobe : out.lobes) {
+    lobe = lobe / cos_i;
+    out.total = out.total + lobe;
+  }
+  return out;
+}
+
+// The albedo of each lobe at (theta_i, h): the integral over the sphere of
+// directions toward the viewer of lobe * cos(theta_i). Unscattered lobes: A_p
+// times the mass of their wrapped Gaussian (M is normalised); scattered lobes:
+// their attenuation times the scattered fraction times the mass of M_s, whose
+// theta_o integral is done by quadrature.
+std::array<double, kNumLobes> LobeAlbedos(const FurParams<double>& p, const BcsdfConfig& config,
+                                          double theta_i, double h);
+
+// A direction toward the viewer sampled from the BCSDF at fixed (theta_i, h).
+struct BcsdfSample {
+  double theta_o = 0.0;
+  double phi = 0.0;
+  double pdf = 0.0;  // of the full mixture, per unit solid angle
+  int lobe = -1;     // the lobe it was drawn from
+};
+
+// Picks a lobe with probability proportional to its attenuation (luminance),
+// then theta_o from d'Eon's sampler of M (shifted by the tilt) and phi from the
+// wrapped Gaussian, or for the scattered lobes phi from the CN spline and
+// sin(theta_o) uniform. Uses the four uniforms u. Returns false if every lobe
+// has zero attenuation.
+bool SampleBcsdf(const FurParams<double>& p, const BcsdfConfig& config, double theta_i, double h,
+                 const std::array<double, 4>& u, BcsdfSample* sample);
+
+// The mixture pdf (per unit solid angle) of SampleBcsdf for a direction.
+double BcsdfPdf(const FurParams<double>& p, const BcsdfConfig& config, const BcsdfQuery& q);
+
+// The lobe-selection probabilities of SampleBcsdf at (theta_i, h).
+std::array<double, kNumLobes> LobeSelectionProbabilities(const FurParams<double>& p,
+                                                         const BcsdfConfig& config,
+                                                         double theta_i, double h);
+
+}  // namespace hairceres

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# One-step set-up for a fresh Debian 12 machine: installs the missing packages,
+# builds hairceres (Release) and then either runs the default job (`run`) or
+# the test suite (`test`). .ci/run calls `scripts/quickstart.sh test`.
+set -euo pipefail
+mode=${1:-run}
+case "$mode" in run|test) ;; *) echo "usage: scripts/quickstart.sh run|test" >&2; exit 2;; esac
+cd "$(dirname "$0")/.."
+
+packages=(cmake ninja-build g++ pkg-config
+  libceres-dev libembree-dev libeigen3-dev libopenimageio-dev libgoogle-glog-dev
+  libgtest-dev libbenchmark-dev libtbb-dev nlohmann-json3-dev libcli11-dev gnuplot-nox)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "quickstart: installing ${missing[*]}"
+  sudo=""; [ "$(id -u)" -eq 0 ] || sudo="sudo"
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+build=${HAIRCERES_BUILD_DIR:-build}
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
+cmake --build "$build" -j"$(nproc)"
+# Caches (medulla profiles, rendered targets) live under the build folder here.
+export HAIRCERES_CACHE_DIR="${HAIRCERES_CACHE_DIR:-$PWD/$build/cache}"
+
+if [ "$mode" = run ]; then
+  "$build/src/hairceres" --out out
+else
+  # The default job first: it proves the CLI and fills the medulla cache the tests share.
+  "$build/src/hairceres" --out "$build/quickstart-out"
+  ctest --test-dir "$build" --output-on-failure -j2
+fi

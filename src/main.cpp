@@ -1,0 +1,51 @@
+// hairceres: recovers the parameters of Yan's double-cylinder fur model from
+// images by differentiable path tracing.
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+#include <glog/logging.h>
+
+#include "commands.h"
+#include "cost/parameter_block.h"
+
+int main(int argc, char** argv) {
+  google::InitGoogleLogging(argv[0]);
+  FLAGS_logtostderr = true;
+  FLAGS_minloglevel = google::WARNING;
+
+  CLI::App app{"hairceres: fur appearance from images (Yan's double-cylinder model)"};
+  app.require_subcommand(0, 1);
+  std::string out_dir = "out";
+  app.add_option("--out", out_dir, "Output folder of the default job");
+  bool verbose = false;
+  app.add_flag("-v,--verbose", verbose, "Log progress details");
+
+  hairceres::BcsdfCommandOptions bcsdf_options;
+  hairceres::AddBcsdfCommand(app, &bcsdf_options);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "hairceres: " << e.what() << "\n" << app.help();
+    return 2;
+  }
+  if (verbose) FLAGS_minloglevel = google::INFO;
+
+  try {
+    if (app.got_subcommand("bcsdf")) return hairceres::RunBcsdfCommand(bcsdf_options);
+    return hairceres::RunDefaultJob(out_dir);
+  } catch (const hairceres::InputError& e) {
+    std::cerr << "hairceres: " << e.what() << "\n";
+    return 2;
+  } catch (const hairceres::ParamError& e) {
+    std::cerr << "hairceres: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "hairceres: error: " << e.what() << "\n";
+    return 1;
+  }
+}
