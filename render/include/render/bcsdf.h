@@ -27,8 +27,8 @@ inline constexpr double kMinCosTheta = 1e-6;
 
 // The geometry of one evaluation in the fiber frame (radians).
 struct BcsdfQuery {
-  double theta_i;  // longitudinal angle of the direction toward the light
-  double theta_o;  // longitudinal angle of the direction toward the viewer
+  double theta_i;  // longitudinal angle of the side whose ray hits at h (the arriving ray)
+  double theta_o;  // longitudinal angle of the other side (toward the light or next vertex)
   double phi;      // phi_o - phi_i
   double h;        // signed offset across the fiber, [-1, 1]
 };
@@ -209,14 +209,14 @@ BcsdfValue<T> EvaluateBcsdf(const FurParams<T>& p, const BcsdfQuery& q, const Bc
 }
 
 // The albedo of each lobe at (theta_i, h): the integral over the sphere of
-// directions toward the viewer of lobe * cos(theta_i). Unscattered lobes: A_p
+// directions omega_o of lobe * cos(theta_i). Unscattered lobes: A_p
 // times the mass of their wrapped Gaussian (M is normalised); scattered lobes:
 // their attenuation times the scattered fraction times the mass of M_s, whose
 // theta_o integral is done by quadrature.
 std::array<double, kNumLobes> LobeAlbedos(const FurParams<double>& p, const BcsdfConfig& config,
                                           double theta_i, double h);
 
-// A direction toward the viewer sampled from the BCSDF at fixed (theta_i, h).
+// A direction omega_o sampled from the BCSDF at fixed (theta_i, h).
 struct BcsdfSample {
   double theta_o = 0.0;
   double phi = 0.0;

@@ -4,9 +4,12 @@
 // NaN derivative at the ends of a domain (see the spec's hard regions).
 #pragma once
 
+#include <array>
 #include <cmath>
 
 #include <ceres/jet.h>
+
+#include "render/scalar.h"
 
 namespace hairceres {
 
@@ -15,12 +18,6 @@ inline constexpr double kTwoPi = 2.0 * kPi;
 inline constexpr double kInvSqrtTwoPi = 0.39894228040143267794;
 inline constexpr double kDegToRad = kPi / 180.0;
 
-// The value part of a scalar, for branching and lookups.
-inline double ScalarPart(double x) { return x; }
-template <int N>
-inline double ScalarPart(const ceres::Jet<double, N>& x) {
-  return x.a;
-}
 
 // sqrt whose argument is clamped smoothly below at kEps: for x < kEps it uses
 // kEps * exp(x / kEps - 1), which meets x with value and slope at kEps. The
@@ -44,6 +41,16 @@ T SafeAsin(const T& x) {
   return atan2(x, SafeSqrt(T(1.0) - x * x));
 }
 
+// exp(x) that returns an exact 0 (with zero derivative) below -700 instead of
+// running libm's slow underflow path: far Gaussian tails and e^{-2/v} at small
+// roughness land there on every call.
+template <typename T>
+T ExpOrZero(const T& x) {
+  using std::exp;
+  if (ScalarPart(x) < -700.0) return T(0.0);
+  return exp(x);
+}
+
 // Wraps an angle into [-pi, pi]; the shift is piecewise constant, so it does
 // not change derivatives.
 template <typename T>
@@ -61,23 +68,28 @@ T LogI0Impl(const T& x_in) {
   using std::log;
   const T x = abs(x_in);  // I0 is even; its log has zero slope at 0.
   if (ScalarPart(x) <= 12.0) {
+    // sum_k (x^2 / 4)^k / (k!)^2 by Horner's rule in q = x^2 / 4.
+    static constexpr auto kSeries = [] {
+      std::array<double, 25> c{};
+      c[0] = 1.0;
+      for (int k = 1; k < 25; ++k) c[k] = c[k - 1] / double(k * k);
+      return c;
+    }();
     const T q = x * x * 0.25;
-    T sum(1.0);
-    T term(1.0);
-    for (int k = 1; k <= 24; ++k) {
-      term = term * q / double(k * k);
-      sum = sum + term;
-    }
+    T sum(kSeries[24]);
+    for (int k = 23; k >= 0; --k) sum = sum * q + kSeries[k];
     return log(sum);
   }
   // I0(x) ~ e^x / sqrt(2 pi x) * sum_k a_k / x^k, a_k = a_{k-1} (2k-1)^2 / (8k).
+  static constexpr auto kAsymptotic = [] {
+    std::array<double, 11> a{};
+    a[0] = 1.0;
+    for (int k = 1; k < 11; ++k) a[k] = a[k - 1] * double((2 * k - 1) * (2 * k - 1)) / (8.0 * k);
+    return a;
+  }();
   const T inv = 1.0 / x;
-  T sum(1.0);
-  T term(1.0);
-  for (int k = 1; k <= 10; ++k) {
-    term = term * inv * (double((2 * k - 1) * (2 * k - 1)) / double(8 * k));
-    sum = sum + term;
-  }
+  T sum(kAsymptotic[10]);
+  for (int k = 9; k >= 0; --k) sum = sum * inv + kAsymptotic[k];
   return x - 0.5 * log(kTwoPi * x) + log(sum);
 }
 
@@ -103,15 +115,14 @@ T Longitudinal(const T& v, const T& sin_i, const T& cos_i, const U& sin_o, const
   using std::log;
   using std::log1p;
   const T inv_v = 1.0 / v;
-  const T log_norm = -log(v) - inv_v - log1p(-exp(-2.0 * inv_v));
-  return exp(log_norm - sin_i * sin_o * inv_v + LogI0(abs(cos_i) * cos_o * inv_v));
+  const T log_norm = -log(v) - inv_v - log1p(-ExpOrZero(-2.0 * inv_v));
+  return ExpOrZero(log_norm - sin_i * sin_o * inv_v + LogI0(abs(cos_i) * cos_o * inv_v));
 }
 
 // Gaussian of standard deviation b, unit mass.
 template <typename T>
 T Gaussian(const T& x, const T& b) {
-  using std::exp;
-  return kInvSqrtTwoPi / b * exp(-(x * x) / (2.0 * b * b));
+  return kInvSqrtTwoPi / b * ExpOrZero(-(x * x) / (2.0 * b * b));
 }
 
 // The azimuthal lobe of the spec: a Gaussian wrapped with three images, with
