@@ -1,6 +1,7 @@
 // Subcommands of the hairceres CLI. Each returns the process exit status.
 #pragma once
 
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -26,6 +27,16 @@ struct BcsdfCommandOptions {
 
 void AddBcsdfCommand(CLI::App& app, BcsdfCommandOptions* options);
 int RunBcsdfCommand(const BcsdfCommandOptions& options);
+
+struct RenderCommandOptions {
+  std::string scene_path, params_path, output_path, derivatives_path, stats_path;
+  int spp = 16;
+  int threads = 0;
+  uint64_t seed = 1;
+};
+
+void AddRenderCommand(CLI::App& app, RenderCommandOptions* options);
+int RunRenderCommand(const RenderCommandOptions& options);
 
 // The built-in default job.
 int RunDefaultJob(const std::string& out_dir);

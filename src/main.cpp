@@ -7,6 +7,7 @@
 
 #include "commands.h"
 #include "cost/parameter_block.h"
+#include "render/image_io.h"
 
 int main(int argc, char** argv) {
   google::InitGoogleLogging(argv[0]);
@@ -22,6 +23,8 @@ int main(int argc, char** argv) {
 
   hairceres::BcsdfCommandOptions bcsdf_options;
   hairceres::AddBcsdfCommand(app, &bcsdf_options);
+  hairceres::RenderCommandOptions render_options;
+  hairceres::AddRenderCommand(app, &render_options);
 
   try {
     app.parse(argc, argv);
@@ -37,11 +40,15 @@ int main(int argc, char** argv) {
 
   try {
     if (app.got_subcommand("bcsdf")) return hairceres::RunBcsdfCommand(bcsdf_options);
+    if (app.got_subcommand("render")) return hairceres::RunRenderCommand(render_options);
     return hairceres::RunDefaultJob(out_dir);
   } catch (const hairceres::InputError& e) {
     std::cerr << "hairceres: " << e.what() << "\n";
     return 2;
   } catch (const hairceres::ParamError& e) {
+    std::cerr << "hairceres: " << e.what() << "\n";
+    return 2;
+  } catch (const hairceres::ImageError& e) {
     std::cerr << "hairceres: " << e.what() << "\n";
     return 2;
   } catch (const std::exception& e) {

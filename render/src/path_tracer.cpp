@@ -1,0 +1,158 @@
+#include "render/path_tracer.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <glog/logging.h>
+
+namespace hairceres {
+namespace {
+
+Eigen::Vector3f ToFloat(const Eigen::Vector3d& v) { return v.cast<float>(); }
+
+LightSelector MakeSelector(const FiberScene& fibers, const View& view) {
+  const Eigen::AlignedBox3f box = fibers.bounds();
+  const Eigen::Vector3d center = box.isEmpty() ? Eigen::Vector3d::Zero()
+                                               : Eigen::Vector3d(box.center().cast<double>());
+  const double radius = box.isEmpty() ? 1.0 : 0.5 * double(box.diagonal().norm());
+  return LightSelector(view.lights, center, radius);
+}
+
+}  // namespace
+
+void RenderCounters::Add(const RenderCounters& o) {
+  paths += o.paths;
+  camera_rays += o.camera_rays;
+  continuation_rays += o.continuation_rays;
+  shadow_rays += o.shadow_rays;
+  fiber_vertices += o.fiber_vertices;
+  light_connections += o.light_connections;
+  emission_hits += o.emission_hits;
+  for (int k = 0; k < kNumLobes; ++k) lobe_samples[k] += o.lobe_samples[k];
+}
+
+FiberFrame FiberFrame::At(const Eigen::Vector3d& tangent, const Eigen::Vector3d& toward_arrival) {
+  FiberFrame f;
+  f.u = tangent.normalized();
+  Eigen::Vector3d perp = toward_arrival - toward_arrival.dot(f.u) * f.u;
+  if (perp.squaredNorm() < 1e-20) {
+    // Arriving along the fibre: any normal-plane direction serves as phi_i = 0.
+    perp = f.u.unitOrthogonal();
+  }
+  f.e1 = perp.normalized();
+  f.e2 = f.u.cross(f.e1);
+  return f;
+}
+
+double FiberFrame::Theta(const Eigen::Vector3d& d) const {
+  return std::asin(std::clamp(d.dot(u), -1.0, 1.0));
+}
+
+double FiberFrame::Phi(const Eigen::Vector3d& d) const { return std::atan2(d.dot(e2), d.dot(e1)); }
+
+Eigen::Vector3d FiberFrame::Direction(double theta, double phi) const {
+  return std::sin(theta) * u + std::cos(theta) * (std::cos(phi) * e1 + std::sin(phi) * e2);
+}
+
+PathTracer::PathTracer(const FiberScene& fibers, const View& view, int view_index,
+                       double background, const BcsdfConfig& config,
+                       const RenderSettings& settings)
+    : fibers_(fibers),
+      view_(view),
+      view_index_(view_index),
+      background_(background),
+      config_(config),
+      settings_(settings),
+      light_selector_(MakeSelector(fibers, view)) {
+  CHECK_GE(settings_.max_depth, 1);
+}
+
+void PathTracer::TracePixel(int x, int y, const FurParams<double>& p, int spp, uint64_t seed,
+                            PathRecord* record, RenderCounters* counters) const {
+  CHECK_GE(spp, 1);
+  for (int k = 0; k < spp; ++k) {
+    Rng rng(HashSeed(seed, {uint64_t(view_index_), uint64_t(y), uint64_t(x), uint64_t(k)}));
+    const double px = x + rng.Uniform();
+    const double py = y + rng.Uniform();
+    TracePath(p, rng, px, py, record, counters);
+  }
+}
+
+void PathTracer::TracePath(const FurParams<double>& p, Rng& rng, double px, double py,
+                           PathRecord* record, RenderCounters* counters) const {
+  const Ray camera_ray = view_.camera.GenerateRay(px, py);
+  ++counters->paths;
+  ++counters->camera_rays;
+  ++record->num_paths;
+  std::vector<PathOp>& ops = record->ops;
+
+  std::optional<FiberHit> hit = fibers_.Intersect(ToFloat(camera_ray.origin), ToFloat(camera_ray.dir));
+  Eigen::Vector3d dir = camera_ray.dir;
+  if (!hit) {
+    // Camera rays that miss the groom see the background (not the lights).
+    if (background_ > 0.0) ops.push_back({{}, background_, PathOp::kEmit});
+    ops.push_back({{}, 0.0, PathOp::kPathEnd});
+    return;
+  }
+
+  for (int depth = 0; depth < settings_.max_depth && hit; ++depth) {
+    ++counters->fiber_vertices;
+    const Eigen::Vector3d position = hit->position.cast<double>();
+    const FiberFrame frame = FiberFrame::At(hit->tangent.cast<double>(), -dir);
+    const double theta_i = frame.Theta(-dir);
+    const double h = std::clamp(-double(hit->h), -1.0, 1.0);
+    const double cos_i = std::max(std::cos(theta_i), kMinCosTheta);
+    const float exit_t = float(settings_.exit_radii * hit->radius);
+
+    // Next-event estimation: one light, MIS against BCSDF sampling.
+    if (light_selector_.size() > 0) {
+      double pmf = 0.0;
+      const int light_index = light_selector_.Pick(rng.Uniform(), &pmf);
+      const Light& light = view_.lights[light_index];
+      LightSample ls;
+      const double u1 = rng.Uniform(), u2 = rng.Uniform();
+      if (pmf > 0.0 && SampleLight(light, position, u1, u2, &ls) && ls.radiance > 0.0) {
+        ++counters->shadow_rays;
+        const float tfar = std::isinf(ls.distance) ? std::numeric_limits<float>::infinity()
+                                                   : float(ls.distance * (1.0 - 1e-6));
+        if (tfar > exit_t && !fibers_.Occluded(ToFloat(position), ToFloat(ls.wi), exit_t, tfar)) {
+          const BcsdfQuery q{theta_i, frame.Theta(ls.wi), frame.Phi(ls.wi), h};
+          double weight = 1.0;
+          if (!ls.is_delta) weight = PowerHeuristic(pmf * ls.pdf, BcsdfPdf(p, config_, q));
+          const double factor = ls.radiance * cos_i * weight / (pmf * ls.pdf);
+          if (factor > 0.0) {
+            ops.push_back({q, factor, PathOp::kConnect});
+            ++counters->light_connections;
+          }
+        }
+      }
+    }
+
+    // BCSDF sampling: the continuation, and the lights it reaches.
+    BcsdfSample s;
+    const std::array<double, 4> u = {rng.Uniform(), rng.Uniform(), rng.Uniform(), rng.Uniform()};
+    if (!SampleBcsdf(p, config_, theta_i, h, u, &s)) break;
+    ++counters->lobe_samples[s.lobe];
+    const BcsdfQuery q{theta_i, s.theta_o, s.phi, h};
+    ops.push_back({q, cos_i / s.pdf, PathOp::kContinue});
+    dir = frame.Direction(s.theta_o, s.phi).normalized();
+
+    ++counters->continuation_rays;
+    hit = fibers_.Intersect(ToFloat(position), ToFloat(dir), exit_t);
+    const double t_fiber = hit ? double(hit->t) : std::numeric_limits<double>::infinity();
+    for (int j = 0; j < int(view_.lights.size()); ++j) {
+      const Light& light = view_.lights[j];
+      if (light.is_delta()) continue;
+      double t_light = 0.0;
+      const double radiance = LightRadiance(light, position, dir, t_fiber, &t_light);
+      if (radiance <= 0.0) continue;
+      const double weight =
+          PowerHeuristic(s.pdf, light_selector_.Pmf(j) * LightPdf(light, position, dir));
+      ops.push_back({{}, radiance * weight, PathOp::kEmit});
+      ++counters->emission_hits;
+    }
+  }
+  ops.push_back({{}, 0.0, PathOp::kPathEnd});
+}
+
+}  // namespace hairceres

@@ -1,0 +1,67 @@
+#include "render/render_image.h"
+
+#include <atomic>
+#include <chrono>
+#include <mutex>
+
+#include <ceres/jet.h>
+#include <glog/logging.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+namespace hairceres {
+
+ImageRenderResult RenderViewImage(const PathTracer& tracer, const FurParams<double>& p,
+                                  const BcsdfConfig& config, const ImageRenderOptions& options) {
+  using Jet10 = ceres::Jet<double, kNumFurParams>;
+  const Camera& camera = tracer.view().camera;
+  const int width = camera.width, height = camera.height;
+  ImageRenderResult result;
+  result.radiance = Image(width, height, {"Y"});
+  if (options.derivatives) {
+    result.derivatives = Image(width, height, {kFurParamNames.begin(), kFurParamNames.end()});
+  }
+  FurParams<Jet10> pj;
+  for (int i = 0; i < kNumFurParams; ++i) pj[i] = Jet10(p[i], i);
+
+  tbb::enumerable_thread_specific<RenderCounters> counters;
+  tbb::enumerable_thread_specific<PathRecord> records;
+  std::atomic<int> rows_done{0};
+  std::mutex progress_mutex;
+  const auto start = std::chrono::steady_clock::now();
+  const int threads = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
+  tbb::task_arena arena(threads);
+  arena.execute([&] {
+    tbb::parallel_for(0, height, [&](int y) {
+      RenderCounters& c = counters.local();
+      PathRecord& record = records.local();
+      for (int x = 0; x < width; ++x) {
+        record.Clear();
+        tracer.TracePixel(x, y, p, options.spp, options.seed, &record, &c);
+        const size_t pixel = size_t(y) * width + x;
+        if (options.derivatives) {
+          const Jet10 v = ReplayPath(record, pj, config);
+          result.radiance.pixels[pixel] = float(v.a);
+          for (int i = 0; i < kNumFurParams; ++i) {
+            result.derivatives.pixels[pixel * kNumFurParams + i] = float(v.v[i]);
+          }
+        } else {
+          result.radiance.pixels[pixel] = float(ReplayPath(record, p, config));
+        }
+      }
+      const int done = ++rows_done;
+      if (options.progress && progress_mutex.try_lock()) {
+        options.progress(double(done) / height);
+        progress_mutex.unlock();
+      }
+    });
+  });
+  result.trace_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  for (const RenderCounters& c : counters) result.counters.Add(c);
+  return result;
+}
+
+}  // namespace hairceres

@@ -1,0 +1,124 @@
+// `hairceres render`: renders a scene's views at given parameters, with the
+// derivative images and statistics on request.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "cost/parameter_block.h"
+#include "render/render_image.h"
+#include "scene_setup.h"
+
+namespace hairceres {
+namespace {
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+// IMG for a single view; IMG's stem + "_" + view name otherwise.
+std::string PathForView(const std::string& path, const std::string& view_name, bool several) {
+  if (!several) return path;
+  const std::filesystem::path p(path);
+  return (p.parent_path() / (p.stem().string() + "_" + view_name + p.extension().string()))
+      .string();
+}
+
+void CheckWritableImagePath(const std::string& path, const char* what) {
+  namespace fs = std::filesystem;
+  const fs::path p(path);
+  const std::string ext = p.extension().string();
+  if (ext != ".exr" && ext != ".png") {
+    throw InputError(path + ": " + what + " must end in .exr or .png");
+  }
+  const fs::path dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
+  if (!fs::is_directory(dir)) throw InputError(path + ": folder does not exist");
+}
+
+nlohmann::json CountersToJson(const RenderCounters& c) {
+  nlohmann::json lobes = nlohmann::json::object();
+  for (int k = 0; k < kNumLobes; ++k) lobes[std::string(kLobeNames[k])] = c.lobe_samples[k];
+  return {{"paths", c.paths},
+          {"rays", c.rays()},
+          {"camera_rays", c.camera_rays},
+          {"continuation_rays", c.continuation_rays},
+          {"shadow_rays", c.shadow_rays},
+          {"fiber_vertices", c.fiber_vertices},
+          {"light_connections", c.light_connections},
+          {"emission_hits", c.emission_hits},
+          {"lobe_samples", lobes}};
+}
+
+}  // namespace
+
+void AddRenderCommand(CLI::App& app, RenderCommandOptions* o) {
+  CLI::App* cmd = app.add_subcommand("render", "Render a scene at given parameters");
+  cmd->add_option("--scene", o->scene_path, "Scene file (JSON)")->required();
+  cmd->add_option("--params", o->params_path, "Parameter file (JSON, the ten names)")->required();
+  cmd->add_option("--spp", o->spp, "Paths per pixel")->check(CLI::Range(1, 1 << 20));
+  cmd->add_option("-o,--output", o->output_path, "Image (.exr float, .png tone-mapped)")->required();
+  cmd->add_option("--derivatives", o->derivatives_path, "EXR with the ten derivative images");
+  cmd->add_option("--stats", o->stats_path, "JSON with rays, paths, seconds and counters");
+  cmd->add_option("--threads", o->threads, "Threads (0: all cores)")->check(CLI::Range(0, 1024));
+  cmd->add_option("--seed", o->seed, "Random seed");
+}
+
+int RunRenderCommand(const RenderCommandOptions& o) {
+  const auto start = std::chrono::steady_clock::now();
+  CheckWritableImagePath(o.output_path, "the image");
+  if (!o.derivatives_path.empty()) {
+    CheckWritableImagePath(o.derivatives_path, "--derivatives");
+    if (std::filesystem::path(o.derivatives_path).extension() != ".exr") {
+      throw InputError(o.derivatives_path + ": --derivatives must be an .exr file");
+    }
+  }
+  const FurParams<double> p = LoadFurParams(o.params_path);
+  SceneSetup setup = SetUpScene(o.scene_path, o.threads);
+
+  nlohmann::json stats;
+  stats["scene"] = o.scene_path;
+  stats["spp"] = o.spp;
+  stats["seed"] = o.seed;
+  stats["threads"] = setup.threads;
+  stats["seconds"] = setup.seconds;
+  nlohmann::json views = nlohmann::json::array();
+  const bool several = setup.scene.views.size() > 1;
+  for (size_t v = 0; v < setup.scene.views.size(); ++v) {
+    const View& view = setup.scene.views[v];
+    const PathTracer tracer(*setup.fibers, view, int(v), setup.scene.background, setup.config,
+                            setup.render_settings);
+    ImageRenderOptions options;
+    options.spp = o.spp;
+    options.seed = o.seed;
+    options.threads = setup.threads;
+    options.derivatives = !o.derivatives_path.empty();
+    options.progress = [&](double f) {
+      std::fprintf(stderr, "\rrender %s: %3d%%", view.name.c_str(), int(100.0 * f));
+    };
+    const ImageRenderResult result = RenderViewImage(tracer, p, setup.config, options);
+    std::fprintf(stderr, "\rrender %s: done in %.2f s\n", view.name.c_str(), result.trace_seconds);
+    const auto write_start = std::chrono::steady_clock::now();
+    WriteImage(PathForView(o.output_path, view.name, several), result.radiance);
+    if (options.derivatives) {
+      WriteImage(PathForView(o.derivatives_path, view.name, several), result.derivatives);
+    }
+    nlohmann::json vj = CountersToJson(result.counters);
+    vj["name"] = view.name;
+    vj["width"] = view.camera.width;
+    vj["height"] = view.camera.height;
+    vj["seconds"] = {{"render", result.trace_seconds}, {"write", Seconds(write_start)}};
+    vj["paths_per_second"] = result.counters.paths / std::max(result.trace_seconds, 1e-9);
+    vj["rays_per_second"] = result.counters.rays() / std::max(result.trace_seconds, 1e-9);
+    views.push_back(vj);
+  }
+  stats["views"] = views;
+  stats["seconds"]["total"] = Seconds(start);
+  if (!o.stats_path.empty()) WriteFileAtomically(o.stats_path, stats.dump(2) + "\n");
+  return 0;
+}
+
+}  // namespace hairceres

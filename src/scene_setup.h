@@ -1,0 +1,31 @@
+// Loading a scene into what rendering needs: the groom in Embree, the medulla
+// profiles, the BCSDF configuration, with the seconds each step took.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "render/bcsdf.h"
+#include "render/fiber_scene.h"
+#include "render/medulla_profiles.h"
+#include "render/path_tracer.h"
+#include "render/scene.h"
+
+namespace hairceres {
+
+struct SceneSetup {
+  SceneDescription scene;
+  std::unique_ptr<FiberScene> fibers;
+  std::shared_ptr<const MedullaProfiles> medulla;
+  BcsdfConfig config;
+  RenderSettings render_settings;
+  int threads = 1;
+  nlohmann::json seconds = nlohmann::json::object();  // per phase
+};
+
+// Throws InputError (bad scene or groom file) naming the file.
+SceneSetup SetUpScene(const std::string& scene_path, int threads);
+
+}  // namespace hairceres
