@@ -1,0 +1,417 @@
+// The medulla profiles of fur-model.md, tabulated once from the random walks of
+// medulla_walk.h and represented by tensor-product uniform cubic B-splines
+// (C2 in every argument):
+//
+//   CN(s, psi, g, phi_s) = F(s, psi) * p(phi_s | s, psi, g)   (entry t = 0)
+//   Lbar(s, psi, g)      mean path length of scattered walks (medulla radii)
+//   CMz(s, z_e, g, z_s)  density per unit z_s of the exit z-component, x
+//                        uniform, normalised to 1 over scattered walks
+//
+// with x = sin(psi) the entry offset. F, the scattered fraction, is known in
+// closed form: without absorption every photon that collides once eventually
+// leaves, so F = 1 - exp(-2 s cos(psi)) exactly. EvalFraction returns it, and
+// the tables hold the conditional density p (each node's histogram normalised
+// by its own total weight, a ratio estimator whose mass is exactly 1). Hence
+// integral CN dphi = F exactly at every (s, psi, g), not only at nodes, and the
+// tangent psi -> +-pi/2 (F -> 0 over a width ~1/(2s)) costs no resolution.
+//
+// Coordinates (node k of an n-node axis at local coordinate u = k):
+//   s:   w = log(1 + s), uniform on [0, log(1 + s_max)] (s_cn_max for CN and
+//        Lbar, s_cm_max for CMz);
+//   psi: uniform on [-pi/2, pi/2], odd n (psi = 0 is a node);
+//   z_e: uniform on [-ze_max, ze_max], odd n;
+//   g:   atanh(g) uniform on [atanh(g_lo), atanh(g_hi)]; one node if g_lo == g_hi;
+//   phi: n_phi periodic bins, centres -pi + (l + 0.5) dphi;
+//   z_s: n_zs bins on [-1, 1], centres -1 + (m + 0.5) dz.
+// s, psi, z_e, g are interpolated (natural end conditions); phi and z_s are
+// quasi-interpolated: the control points are the histogram densities, so the
+// spline preserves mass exactly and is >= 0 at the nodes of the other axes
+// (z_s: control points reflected evenly at +-1). Between nodes the
+// interpolating axes may overshoot: a CN or CMz value may then be slightly
+// negative and is returned as is (the caller clamps). Queries are clamped into
+// the range (zero derivative outside); only F, being exact, is not clamped in
+// s. T is double or ceres::Jet<double, N>: the lookups contract doubles and
+// assemble the Jet by the chain rule from the basis weights' derivatives (no
+// allocation; the (s, psi, g) weights are shared by all azimuths and Lbar).
+// Note the quasi-interpolation smooths:
+// the phi profile is the histogram convolved with a cubic B-spline, an extra
+// spread of sd = dphi / sqrt(3) (0.057 rad for 64 bins).
+//
+// Symmetries built in exactly: CN(s, -psi, g, phi) = CN(s, psi, g, -phi) and
+// CMz(s, -z_e, g, z_s) = CMz(s, z_e, g, -z_s) (only psi >= 0, z_e >= 0 are
+// simulated; the psi = 0 and z_e = 0 slices are symmetrised).
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include "ceres/jet.h"
+#include "glog/logging.h"
+#include "render/cubic_bspline.h"
+
+namespace hairceres {
+
+struct MedullaSettings {
+  // Expected-value walks at a node with s = 0; a node expecting c collisions
+  // per walk (c = 1 + 2 s cos(psi) for CN) gets walks_per_node / sqrt(c).
+  int walks_per_node = 14000;
+  uint64_t seed = 20240611;
+  int n_s_cn = 12;            // CN / Lbar: s nodes
+  int n_psi = 21;             // odd
+  int n_g = 10;               // shared by CN and CMz; ignored (1) if g_lo == g_hi
+  int n_phi = 64;             // phi bins, even
+  int n_s_cm = 10;            // CMz: s nodes
+  int n_ze = 15;              // odd
+  int n_zs = 32;              // z_s bins, even
+  int version = 1;            // bump to invalidate caches
+  int num_threads = 0;        // 0: hardware_concurrency. Not part of the result.
+};
+
+struct MedullaRange {
+  double s_cn_max = 0.0;  // max projected optical radius sigma_m_s' kappa
+  double s_cm_max = 0.0;  // max optical radius sigma_m_s kappa
+  double ze_max = 0.0;    // max |sin t| (internal), <= 1 / 1.01
+  double g_lo = 0.0, g_hi = 0.0;
+};
+
+// From the spec's bounds: kappa <= 1 - 1e-4, sigma_m_s <= 20, eta >= 1.01,
+// g in [-0.9, 0.95]. s_cn_max = 20 kappa_max / cos(t_max) with
+// sin(t_max) = 1 / 1.01 (about 142.5), s_cm_max = 20 kappa_max.
+MedullaRange DefaultMedullaRange();
+
+enum class MedullaAxis { kSCN, kPsi, kG, kSCM, kZe };
+
+class MedullaProfiles {
+ public:
+  // Simulates and fits all tables (multi-threaded; deterministic for given
+  // settings, whatever the thread count). Logs its time.
+  static MedullaProfiles Build(const MedullaSettings& settings, const MedullaRange& range);
+  // Loads the tables from the cache, or builds and caches them. A missing,
+  // corrupt or mismatching file is rebuilt (a glog warning for the last two).
+  // cache_dir "" means DefaultCacheDir(); if that is "" too, nothing is cached.
+  static std::shared_ptr<const MedullaProfiles> LoadOrBuild(const MedullaSettings& settings,
+                                                            const MedullaRange& range,
+                                                            std::string cache_dir = "");
+  // $HAIRCERES_CACHE_DIR, else $XDG_CACHE_HOME/hairceres, else
+  // $HOME/.cache/hairceres, else "".
+  static std::string DefaultCacheDir();
+  // The cache file for these settings and range in cache_dir (the name hashes
+  // settings, range and the file format version).
+  static std::string CachePath(const MedullaSettings& settings, const MedullaRange& range,
+                               const std::string& cache_dir);
+  // Atomic write (temporary name + rename). False, with a warning, on failure.
+  bool Save(const std::string& path) const;
+  // nullptr (and *error set) if the file is missing, truncated, corrupt or
+  // made for other settings or range.
+  static std::unique_ptr<MedullaProfiles> Load(const std::string& path,
+                                               const MedullaSettings& settings,
+                                               const MedullaRange& range, std::string* error);
+
+  // CN at n_phi azimuths sharing (s, psi, g), and optionally Lbar (lbar_out may
+  // be null). T is double or ceres::Jet<double, N>.
+  template <typename T>
+  void EvalCN(const T& s, const T& psi, const T& g, const T* phi, int n_phi, T* cn_out,
+              T* lbar_out) const;
+  template <typename T>
+  T EvalCMz(const T& s, const T& z_e, const T& g, const T& z_s) const;
+  // F = 1 - exp(-2 s cos(psi)) = integral of CN over phi (g does not matter).
+  template <typename T>
+  T EvalFraction(const T& s, const T& psi, const T& g) const;
+
+  // Samples phi_s from the CN spline at fixed (s, psi, g): the periodic
+  // control values c_l at (s, psi, g), clamped to c_l^+ >= 0, pick l with
+  // probability c_l^+ / sum c^+ (by u1), then phi from the cardinal cubic
+  // B-spline centred at bin l (by u2, inverting its CDF). Returns phi in
+  // [-pi, pi) and *pdf (may be null) = PdfPhi(s, psi, g, phi).
+  double SamplePhi(double s, double psi, double g, double u1, double u2, double* pdf) const;
+  // pdf(phi) = sum_l c_l^+ B((phi - phi_l) / dphi) / (dphi sum c^+), which
+  // equals CN / F wherever no control value was clamped.
+  double PdfPhi(double s, double psi, double g, double phi) const;
+
+  const MedullaSettings& settings() const { return settings_; }
+  const MedullaRange& range() const { return range_; }
+  double build_seconds() const { return build_seconds_; }
+  size_t bytes() const { return (cn_.size() + lbar_.size() + cm_.size()) * sizeof(double); }
+
+  // The node values of an axis, and a value's local coordinate u on it (node k
+  // at u = k, not clamped). For tests and tools.
+  std::vector<double> Nodes(MedullaAxis axis) const;
+  double Coordinate(MedullaAxis axis, double x) const;
+
+ private:
+  // The four (or, for a one-node g axis, one) weights of one axis at a query,
+  // and their derivatives with respect to the query variable.
+  struct AxisWeights {
+    int base = 0;   // coefficient index of the first weight (ghost-first storage)
+    int count = 4;  // 4, or 1 for a constant axis
+    double w[4] = {1, 0, 0, 0};
+    double dw[4] = {0, 0, 0, 0};
+  };
+  // One term of the (s, psi|z_e, g) contraction: a row offset and its weight
+  // with the weight's three partial derivatives.
+  struct Term {
+    int row = 0;
+    double w = 0, ws = 0, wp = 0, wg = 0;
+  };
+
+  // The map from a query variable x to the local coordinate u of its axis:
+  // u = (f(x) - offset) * scale with f = x, log1p(x) or atanh(x); x is clamped
+  // into [lo, hi] (zero derivative outside).
+  struct AxisMap {
+    enum Kind { kLinear, kLog1p, kAtanh };
+    Kind kind = kLinear;
+    int n = 1;
+    double lo = 0, hi = 0, offset = 0, scale = 0;
+  };
+
+  MedullaProfiles() = default;
+  void AllocateTables();  // also sets up the axis maps
+  int NumG() const { return range_.g_lo == range_.g_hi ? 1 : settings_.n_g; }
+  int StrideG() const { return NumG() == 1 ? 1 : NumG() + 2; }
+  inline AxisWeights InterpolatingWeights(const AxisMap& m, double x) const;
+  // Combined weights of three axes; rows index tables of shape
+  // [.][n1][n2]. Returns the number of terms (<= 64).
+  static inline int Contract3(const AxisWeights& a0, const AxisWeights& a1,
+                              const AxisWeights& a2, int n1, int n2, bool with_derivatives,
+                              Term* terms);
+  inline void PeriodicPhiWeights(double phi, int idx[4], double w[4], double dw[4]) const;
+  // The n_phi control values at (s, psi, g), clamped to >= 0; returns their sum.
+  double PhiControls(double s, double psi, double g, double* c) const;
+  double PdfFromControls(const double* c, double sum, double phi) const;
+
+  template <typename T>
+  static T Compose(double value, const double* partials, const T* const* args, int n);
+  template <typename T>
+  static T Clamp(const T& x, double lo, double hi);
+
+  MedullaSettings settings_;
+  MedullaRange range_;
+  AxisMap axes_[5];  // indexed by MedullaAxis
+  double build_seconds_ = 0.0;
+  // Spline coefficients, ghost points included, last index fastest:
+  std::vector<double> cn_;    // [n_s_cn + 2][n_psi + 2][gc][n_phi]
+  std::vector<double> lbar_;  // [n_s_cn + 2][n_psi + 2][gc]
+  std::vector<double> cm_;    // [n_s_cm + 2][n_ze + 2][gc][n_zs + 4]
+  // gc = n_g + 2, or 1 if the g axis is constant.
+};
+
+// ---------------------------------------------------------------------------
+// Templated lookups.
+
+template <typename T>
+T MedullaProfiles::Compose(double value, const double* partials, const T* const* args, int n) {
+  static_assert(std::is_same<T, double>::value || IsJet<T>::value,
+                "T must be double or ceres::Jet<double, N>");
+  if constexpr (IsJet<T>::value) {
+    T r(value);
+    for (int k = 0; k < n; ++k) r.v += partials[k] * args[k]->v;
+    return r;
+  } else {
+    return value;
+  }
+}
+
+template <typename T>
+T MedullaProfiles::Clamp(const T& x, double lo, double hi) {
+  const double a = ScalarPart(x);
+  if (a < lo) return T(lo);
+  if (a > hi) return T(hi);
+  return x;
+}
+
+MedullaProfiles::AxisWeights MedullaProfiles::InterpolatingWeights(const AxisMap& m,
+                                                                   double x) const {
+  AxisWeights aw;
+  if (m.n == 1) {
+    aw.count = 1;
+    return aw;
+  }
+  const bool inside = x >= m.lo && x <= m.hi;  // false for NaN
+  const double xc = x > m.lo ? (x < m.hi ? x : m.hi) : m.lo;
+  double f = xc, df = 1.0;
+  if (m.kind == AxisMap::kLog1p) {
+    f = std::log1p(xc);
+    df = 1.0 / (1.0 + xc);
+  } else if (m.kind == AxisMap::kAtanh) {
+    f = std::atanh(xc);
+    df = 1.0 / (1.0 - xc * xc);
+  }
+  double t;
+  bool in_grid;
+  aw.base = LocateCubicBSplineInterval((f - m.offset) * m.scale, m.n, &t, &in_grid);
+  CubicBSplineWeights(t, aw.w);
+  CubicBSplineDerivativeWeights(t, aw.dw);
+  const double chain = inside ? df * m.scale : 0.0;
+  for (double& d : aw.dw) d *= chain;
+  return aw;
+}
+
+int MedullaProfiles::Contract3(const AxisWeights& a0, const AxisWeights& a1,
+                               const AxisWeights& a2, int n1, int n2, bool with_derivatives,
+                               Term* terms) {
+  int m = 0;
+  for (int i = 0; i < a0.count; ++i) {
+    for (int j = 0; j < a1.count; ++j) {
+      const double w01 = a0.w[i] * a1.w[j];
+      const int row01 = ((a0.base + i) * n1 + (a1.base + j)) * n2;
+      for (int k = 0; k < a2.count; ++k) {
+        Term& t = terms[m++];
+        t.row = row01 + a2.base + k;
+        t.w = w01 * a2.w[k];
+        if (with_derivatives) {
+          t.ws = a0.dw[i] * a1.w[j] * a2.w[k];
+          t.wp = a0.w[i] * a1.dw[j] * a2.w[k];
+          t.wg = w01 * a2.dw[k];
+        }
+      }
+    }
+  }
+  return m;
+}
+
+void MedullaProfiles::PeriodicPhiWeights(double phi, int idx[4], double w[4],
+                                         double dw[4]) const {
+  const int n = settings_.n_phi;
+  const double inv_dphi = n / (2.0 * M_PI);
+  // Wrap into [-pi, pi): a shift by 2 pi k leaves the derivative unchanged.
+  double p = phi - 2.0 * M_PI * std::floor((phi + M_PI) * (0.5 / M_PI));
+  if (!(p >= -M_PI && p < M_PI)) p = -M_PI;  // rounding at the edge, NaN
+  const double u = (p + M_PI) * inv_dphi - 0.5;  // control point l at u = l
+  int i = static_cast<int>(std::floor(u));       // -1 .. n-1
+  if (i > n - 1) i = n - 1;
+  const double t = u - i;
+  CubicBSplineWeights(t, w);
+  CubicBSplineDerivativeWeights(t, dw);
+  for (int k = 0; k < 4; ++k) {
+    int l = i - 1 + k;
+    if (l < 0) l += n;
+    if (l >= n) l -= n;
+    idx[k] = l;
+    dw[k] *= inv_dphi;
+  }
+}
+
+template <typename T>
+T MedullaProfiles::EvalFraction(const T& s, const T& psi, const T& /*g*/) const {
+  using std::cos;
+  using std::expm1;
+  const T s_c = ScalarPart(s) < 0.0 ? T(0.0) : s;
+  const T psi_c = Clamp(psi, -M_PI / 2, M_PI / 2);
+  return -expm1(-2.0 * s_c * cos(psi_c));
+}
+
+template <typename T>
+void MedullaProfiles::EvalCN(const T& s, const T& psi, const T& g, const T* phi, int n_phi,
+                             T* cn_out, T* lbar_out) const {
+  constexpr bool kJet = IsJet<T>::value;
+  const AxisWeights as = InterpolatingWeights(axes_[int(MedullaAxis::kSCN)], ScalarPart(s));
+  const AxisWeights ap = InterpolatingWeights(axes_[int(MedullaAxis::kPsi)], ScalarPart(psi));
+  const AxisWeights ag = InterpolatingWeights(axes_[int(MedullaAxis::kG)], ScalarPart(g));
+  Term terms[64];
+  const int n_terms = Contract3(as, ap, ag, settings_.n_psi + 2, StrideG(), kJet, terms);
+  DCHECK_EQ(n_terms % 4, 0);
+  const int nb = settings_.n_phi;
+  const T fraction = n_phi > 0 ? EvalFraction(s, psi, g) : T(0.0);
+  for (int q = 0; q < n_phi; ++q) {
+    int idx[4];
+    double w[4], dw[4];
+    PeriodicPhiWeights(ScalarPart(phi[q]), idx, w, dw);
+    // Four interleaved accumulators (n_terms is a multiple of 4): the sums
+    // are latency bound otherwise.
+    double v[4] = {0, 0, 0, 0}, vs[4] = {0, 0, 0, 0}, vp[4] = {0, 0, 0, 0};
+    double vg[4] = {0, 0, 0, 0}, vphi[4] = {0, 0, 0, 0};
+    for (int m = 0; m < n_terms; m += 4) {
+      for (int a = 0; a < 4; ++a) {
+        const Term& term = terms[m + a];
+        const double* row = cn_.data() + static_cast<size_t>(term.row) * nb;
+        const double c0 = row[idx[0]], c1 = row[idx[1]], c2 = row[idx[2]], c3 = row[idx[3]];
+        const double r0 = c0 * w[0] + c1 * w[1] + c2 * w[2] + c3 * w[3];
+        v[a] += term.w * r0;
+        if constexpr (kJet) {
+          const double r1 = c0 * dw[0] + c1 * dw[1] + c2 * dw[2] + c3 * dw[3];
+          vs[a] += term.ws * r0;
+          vp[a] += term.wp * r0;
+          vg[a] += term.wg * r0;
+          vphi[a] += term.w * r1;
+        }
+      }
+    }
+    auto sum4 = [](const double* x) { return (x[0] + x[1]) + (x[2] + x[3]); };
+    const double partials[4] = {sum4(vs), sum4(vp), sum4(vg), sum4(vphi)};
+    const T* args[4] = {&s, &psi, &g, &phi[q]};
+    cn_out[q] = fraction * Compose<T>(sum4(v), partials, args, 4);
+  }
+  if (lbar_out != nullptr) {
+    double v[4] = {0, 0, 0, 0}, vs[4] = {0, 0, 0, 0}, vp[4] = {0, 0, 0, 0};
+    double vg[4] = {0, 0, 0, 0};
+    for (int m = 0; m < n_terms; m += 4) {
+      for (int a = 0; a < 4; ++a) {
+        const Term& term = terms[m + a];
+        const double c = lbar_[term.row];
+        v[a] += term.w * c;
+        if constexpr (kJet) {
+          vs[a] += term.ws * c;
+          vp[a] += term.wp * c;
+          vg[a] += term.wg * c;
+        }
+      }
+    }
+    auto sum4 = [](const double* x) { return (x[0] + x[1]) + (x[2] + x[3]); };
+    const double partials[3] = {sum4(vs), sum4(vp), sum4(vg)};
+    const T* args[3] = {&s, &psi, &g};
+    *lbar_out = Compose<T>(sum4(v), partials, args, 3);
+  }
+}
+
+template <typename T>
+T MedullaProfiles::EvalCMz(const T& s, const T& z_e, const T& g, const T& z_s) const {
+  constexpr bool kJet = IsJet<T>::value;
+  const AxisWeights as = InterpolatingWeights(axes_[int(MedullaAxis::kSCM)], ScalarPart(s));
+  const AxisWeights az = InterpolatingWeights(axes_[int(MedullaAxis::kZe)], ScalarPart(z_e));
+  const AxisWeights ag = InterpolatingWeights(axes_[int(MedullaAxis::kG)], ScalarPart(g));
+  Term terms[64];
+  const int n_terms = Contract3(as, az, ag, settings_.n_ze + 2, StrideG(), kJet, terms);
+  // z_s: bins of width dz, control point m at u = m (bin centre), two evenly
+  // reflected ghosts on each side (storage index m + 2).
+  const int nz = settings_.n_zs;
+  const double dz = 2.0 / nz;
+  const double zq = ScalarPart(z_s);
+  const bool inside = zq >= -1.0 && zq <= 1.0;
+  const double u = (std::min(std::max(zq, -1.0), 1.0) + 1.0) / dz - 0.5;
+  int i = static_cast<int>(std::floor(u));
+  if (i > nz - 1) i = nz - 1;
+  const double t = u - i;
+  double w[4], dw[4];
+  CubicBSplineWeights(t, w);
+  CubicBSplineDerivativeWeights(t, dw);
+  const double dscale = inside ? 1.0 / dz : 0.0;
+  const int first = i + 1;  // storage index of control point i - 1
+  double v[4] = {0, 0, 0, 0}, vs[4] = {0, 0, 0, 0}, vz[4] = {0, 0, 0, 0};
+  double vg[4] = {0, 0, 0, 0}, vq[4] = {0, 0, 0, 0};
+  for (int m = 0; m < n_terms; m += 4) {
+    for (int a = 0; a < 4; ++a) {
+      const Term& term = terms[m + a];
+      const double* row = cm_.data() + static_cast<size_t>(term.row) * (nz + 4) + first;
+      const double r0 = row[0] * w[0] + row[1] * w[1] + row[2] * w[2] + row[3] * w[3];
+      v[a] += term.w * r0;
+      if constexpr (kJet) {
+        const double r1 = row[0] * dw[0] + row[1] * dw[1] + row[2] * dw[2] + row[3] * dw[3];
+        vs[a] += term.ws * r0;
+        vz[a] += term.wp * r0;
+        vg[a] += term.wg * r0;
+        vq[a] += term.w * r1;
+      }
+    }
+  }
+  auto sum4 = [](const double* x) { return (x[0] + x[1]) + (x[2] + x[3]); };
+  const double partials[4] = {sum4(vs), sum4(vz), sum4(vg), sum4(vq) * dscale};
+  const T* args[4] = {&s, &z_e, &g, &z_s};
+  return Compose<T>(sum4(v), partials, args, 4);
+}
+
+}  // namespace hairceres
