@@ -147,15 +147,21 @@ void PlotLobes(const FurParams<double>& p, const QueryDeg& q, bool has_h,
       out << "\n";
     }
   }
+  char title[160];
+  if (has_h) {
+    std::snprintf(title, sizeof(title), "fur BCSDF lobes vs phi: theta_i = %.1f, theta_o = %.1f deg, h = %.3f",
+                  q.theta_i, q.theta_o, q.h);
+  } else {
+    std::snprintf(title, sizeof(title),
+                  "fur BCSDF lobes vs phi: theta_i = %.1f, theta_o = %.1f deg, averaged over h", q.theta_i,
+                  q.theta_o);
+  }
   std::ostringstream script;
-  script << "set terminal pngcairo size 900,900 font ',11'\n"
+  script << "set terminal pngcairo size 900,900 font ',11'\nset termoption noenhanced\n"
          << "set output " << Quote(tmp_png.string()) << "\n"
          << "set polar\nset angles degrees\nset grid polar 30\nset size square\n"
          << "unset xtics\nunset ytics\nset border 0\nset key outside bottom center horizontal\n"
-         << "set title " << Quote("fur BCSDF lobes vs phi: theta_i=" + std::to_string(q.theta_i) +
-                                  " theta_o=" + std::to_string(q.theta_o) +
-                                  (has_h ? " h=" + std::to_string(q.h) : " (averaged over h)"))
-         << "\n"
+         << "set title " << Quote(title) << "\n"
          << "plot ";
   const char* colors[] = {"#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b"};
   for (int l = 0; l < kNumLobes; ++l) {

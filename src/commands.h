@@ -33,6 +33,7 @@ struct RenderCommandOptions {
   int spp = 16;
   int threads = 0;
   uint64_t seed = 1;
+  double exposure = 1.0;
 };
 
 void AddRenderCommand(CLI::App& app, RenderCommandOptions* options);

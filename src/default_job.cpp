@@ -40,7 +40,7 @@ int RunDefaultJob(const std::string& out_dir) {
   BcsdfCommandOptions o;
   o.params_path = params_path;
   o.theta_i_deg = 20.0;
-  o.theta_o_deg = -15.0;
+  o.theta_o_deg = -20.0;  // near the R, TT and TRT centres: all three show
   o.has_theta_i = o.has_theta_o = true;
   o.plot_path = (fs::path(out_dir) / "seed_truth_lobes.png").string();
   const int status = RunBcsdfCommand(o);

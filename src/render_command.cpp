@@ -53,6 +53,18 @@ nlohmann::json CountersToJson(const RenderCounters& c) {
           {"lobe_samples", lobes}};
 }
 
+nlohmann::json ImageStatsToJson(const Image& image) {
+  double sum = 0.0, max = 0.0;
+  size_t nonzero = 0;
+  for (float v : image.pixels) {
+    sum += v;
+    max = std::max(max, double(v));
+    nonzero += v > 0.0f;
+  }
+  const double n = std::max<size_t>(1, image.pixels.size());
+  return {{"mean", sum / n}, {"max", max}, {"nonzero_fraction", nonzero / n}};
+}
+
 }  // namespace
 
 void AddRenderCommand(CLI::App& app, RenderCommandOptions* o) {
@@ -65,6 +77,8 @@ void AddRenderCommand(CLI::App& app, RenderCommandOptions* o) {
   cmd->add_option("--stats", o->stats_path, "JSON with rays, paths, seconds and counters");
   cmd->add_option("--threads", o->threads, "Threads (0: all cores)")->check(CLI::Range(0, 1024));
   cmd->add_option("--seed", o->seed, "Random seed");
+  cmd->add_option("--exposure", o->exposure, "PNG only: linear scale before the sRGB curve")
+      ->check(CLI::PositiveNumber);
 }
 
 int RunRenderCommand(const RenderCommandOptions& o) {
@@ -96,17 +110,24 @@ int RunRenderCommand(const RenderCommandOptions& o) {
     options.seed = o.seed;
     options.threads = setup.threads;
     options.derivatives = !o.derivatives_path.empty();
+    int last_percent = -1;
     options.progress = [&](double f) {
-      std::fprintf(stderr, "\rrender %s: %3d%%", view.name.c_str(), int(100.0 * f));
+      const int percent = int(100.0 * f);
+      if (percent / 5 == last_percent / 5) return;
+      last_percent = percent;
+      std::fprintf(stderr, "\rrender %s: %3d%%", view.name.c_str(), percent);
     };
     const ImageRenderResult result = RenderViewImage(tracer, p, setup.config, options);
     std::fprintf(stderr, "\rrender %s: done in %.2f s\n", view.name.c_str(), result.trace_seconds);
     const auto write_start = std::chrono::steady_clock::now();
-    WriteImage(PathForView(o.output_path, view.name, several), result.radiance);
+    ImageWriteOptions write_options;
+    write_options.exposure = o.exposure;
+    WriteImage(PathForView(o.output_path, view.name, several), result.radiance, write_options);
     if (options.derivatives) {
       WriteImage(PathForView(o.derivatives_path, view.name, several), result.derivatives);
     }
     nlohmann::json vj = CountersToJson(result.counters);
+    vj["image"] = ImageStatsToJson(result.radiance);
     vj["name"] = view.name;
     vj["width"] = view.camera.width;
     vj["height"] = view.camera.height;
