@@ -56,6 +56,25 @@
 
 namespace hairceres {
 
+// The defaults were chosen by measurement (Release build, this project's
+// 2-core machine). The default range builds in ~16 CPU s (~9 s wall on two idle
+// cores), 2120 simulated nodes, 13 M walks, a 2.65 MB cache file. Table noise
+// dominates the error budget (relative sd per phi bin after the B-spline
+// smoothing, measured from repeated node simulations): 2-5 % for s <~ 4,
+// 6-14 % at s = 15-142; Lbar ~1 % at small s but up to ~30 % at s = 142 (the
+// path length is heavy-tailed there); sector masses are much better.
+// Interpolation errors, measured at midpoints
+// between nodes against 2 x 120k-walk references:
+//   s (w = log(1 + s)): below the noise already at n_s = 12 (CN), 10 (CMz);
+//   g (atanh): 3-8 % at n_g = 6, 1-4 % at 8, so 10 (~1 %);
+//   psi: <= 2-5 % at n_psi = 21 except within ~0.25 rad of the tangent when
+//     s >~ 15 and g -> 0.95 (12-25 % at s = 57): a uniform psi grid cannot
+//     follow the width ~1 / (s (1 - g)) there;
+//   z_e: ~1-3 % at n_ze = 15 for g <~ 0.7 and |z_e| <~ 0.8; for g -> 0.95 at
+//     small s the forward peak of z_s (narrower than a bin) moves with z_e and
+//     interpolation in z_e fails (30-50 % at s = 0, 12 % at s = 1.8), and near
+//     |z_e| -> 1 (17-21 % at z_e = 0.92): remapping z_s relative to z_e would
+//     fix both (not done: the representation is fixed by the design).
 struct MedullaSettings {
   // Expected-value walks at a node with s = 0; a node expecting c collisions
   // per walk (c = 1 + 2 s cos(psi) for CN) gets walks_per_node / sqrt(c).
@@ -86,6 +105,7 @@ MedullaRange DefaultMedullaRange();
 
 enum class MedullaAxis { kSCN, kPsi, kG, kSCM, kZe };
 
+// Immutable after Build or Load; all const methods are thread-safe.
 class MedullaProfiles {
  public:
   // Simulates and fits all tables (multi-threaded; deterministic for given
