@@ -39,9 +39,6 @@ struct RenderCommandOptions {
 void AddRenderCommand(CLI::App& app, RenderCommandOptions* options);
 int RunRenderCommand(const RenderCommandOptions& options);
 
-// The built-in default job.
-int RunDefaultJob(const std::string& out_dir);
-
 // Writes `contents` to `path` through a temporary file and a rename, so that a
 // reader never sees a half-written file.
 void WriteFileAtomically(const std::string& path, const std::string& contents);

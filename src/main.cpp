@@ -6,6 +6,7 @@
 #include <glog/logging.h>
 
 #include "commands.h"
+#include "estimate.h"
 #include "cost/parameter_block.h"
 #include "render/image_io.h"
 
@@ -16,8 +17,10 @@ int main(int argc, char** argv) {
 
   CLI::App app{"hairceres: fur appearance from images (Yan's double-cylinder model)"};
   app.require_subcommand(0, 1);
-  std::string out_dir = "out";
-  app.add_option("--out", out_dir, "Output folder of the default job");
+  // Without a subcommand hairceres estimates: the default experiment unless a
+  // scene is given.
+  hairceres::EstimateOptions estimate_options;
+  hairceres::AddEstimateOptions(app, &estimate_options);
   bool verbose = false;
   app.add_flag("-v,--verbose", verbose, "Log progress details");
 
@@ -41,7 +44,7 @@ int main(int argc, char** argv) {
   try {
     if (app.got_subcommand("bcsdf")) return hairceres::RunBcsdfCommand(bcsdf_options);
     if (app.got_subcommand("render")) return hairceres::RunRenderCommand(render_options);
-    return hairceres::RunDefaultJob(out_dir);
+    return hairceres::RunEstimate(estimate_options);
   } catch (const hairceres::InputError& e) {
     std::cerr << "hairceres: " << e.what() << "\n";
     return 2;

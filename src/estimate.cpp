@@ -1,0 +1,626 @@
+#include "estimate.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <optional>
+#include <sstream>
+
+#include <CLI/CLI.hpp>
+#include <ceres/ceres.h>
+#include <ceres/covariance.h>
+#include <Eigen/Eigenvalues>
+#include <glog/logging.h>
+#include <nlohmann/json.hpp>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "commands.h"
+#include "cost/fur_problem.h"
+#include "cost/parameter_block.h"
+#include "cost/pixel_residual.h"
+#include "render/image_io.h"
+#include "render/render_image.h"
+#include "scene_setup.h"
+
+namespace hairceres {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+using Jet10 = ceres::Jet<double, kNumFurParams>;
+
+// The floor of the relative error metric, image_rel_mse's 0.01.
+constexpr double kRelativeFloor = 0.01;
+// Seeds of the target and final-evaluation renders (distinct streams).
+constexpr uint64_t kTargetSeed = 0x7a79e7;
+constexpr uint64_t kEvalSeed = 0xe7a1;
+
+std::atomic<int> g_interrupts{0};
+
+void OnInterrupt(int) {
+  if (g_interrupts.fetch_add(1) >= 1) std::_Exit(130);  // a second Ctrl-C: leave now
+}
+
+bool Interrupted() { return g_interrupts.load() > 0; }
+
+double SecondsSince(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+// Everything an estimate works on: the scene, one tracer per view, the target
+// images and the pool of pixels the groom covers.
+struct Experiment {
+  SceneSetup setup;
+  std::vector<std::unique_ptr<PathTracer>> tracers;
+  std::vector<Image> targets;
+  std::vector<PixelRef> pool;
+  std::optional<FurParams<double>> truth;
+  FurParams<double> init;
+  std::vector<int> fixed;
+  bool is_default = false;
+  std::string target_cache_note;
+};
+
+std::string DefaultScenePath() {
+  return (fs::path(HAIRCERES_SOURCE_DIR) / "data" / "scenes" / "default.json").string();
+}
+
+// Pixels whose camera rays can reach a fibre (16 stratified rays); the others
+// see only the background, whatever the parameters.
+std::vector<PixelRef> CoveredPixels(const Experiment& e) {
+  std::vector<PixelRef> pool;
+  for (size_t v = 0; v < e.setup.scene.views.size(); ++v) {
+    const Camera& cam = e.setup.scene.views[v].camera;
+    for (int y = 0; y < cam.height; ++y) {
+      for (int x = 0; x < cam.width; ++x) {
+        bool covered = false;
+        for (int k = 0; k < 16 && !covered; ++k) {
+          const Ray r = cam.GenerateRay(x + (k % 4 + 0.5) / 4.0, y + (k / 4 + 0.5) / 4.0);
+          covered = e.setup.fibers
+                        ->Intersect(r.origin.cast<float>(), r.dir.cast<float>())
+                        .has_value();
+        }
+        if (covered) {
+          pool.push_back({int(v), x, y, double(e.targets[v].at(x, y, 0))});
+        }
+      }
+    }
+  }
+  return pool;
+}
+
+std::string HexHash(const std::string& text) {
+  uint64_t h = 1469598103934665603ULL;  // FNV-1a
+  for (unsigned char c : text) h = (h ^ c) * 1099511628211ULL;
+  std::ostringstream s;
+  s << std::hex << std::setw(16) << std::setfill('0') << h;
+  return s.str();
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+Image RenderImageAt(const Experiment& e, int view, const FurParams<double>& p, int spp,
+                    uint64_t seed, const char* what) {
+  ImageRenderOptions options;
+  options.spp = spp;
+  options.seed = seed;
+  options.threads = e.setup.threads;
+  int last = -1;
+  const std::string name = e.setup.scene.views[view].name;
+  options.progress = [&](double f) {
+    const int percent = int(100.0 * f);
+    if (percent / 10 == last / 10) return;
+    last = percent;
+    std::fprintf(stderr, "\r%s %s (%d spp): %3d%%", what, name.c_str(), spp, percent);
+  };
+  ImageRenderResult r = RenderViewImage(*e.tracers[view], p, e.setup.config, options);
+  std::fprintf(stderr, "\r%s %s (%d spp): done in %.1f s\n", what, name.c_str(), spp,
+               r.trace_seconds);
+  return std::move(r.radiance);
+}
+
+// The target of each view: the given image, or a render at the truth with
+// many samples, cached by (scene file, truth, samples, seed).
+void LoadTargets(const EstimateOptions& o, Experiment* e) {
+  const auto& views = e->setup.scene.views;
+  if (!o.target_path.empty() && views.size() != 1) {
+    throw InputError("--target: the scene has " + std::to_string(views.size()) +
+                     " views; give each view's target in the scene file");
+  }
+  const std::string scene_text = ReadText(e->setup.scene.path);
+  for (size_t v = 0; v < views.size(); ++v) {
+    const View& view = views[v];
+    const std::string path = !o.target_path.empty() ? o.target_path : view.target_path;
+    if (!path.empty()) {
+      try {
+        e->targets.push_back(ReadLuminanceImage(path, view.camera.width, view.camera.height));
+      } catch (const ImageError& err) {
+        throw InputError(err.what());
+      }
+      continue;
+    }
+    if (!e->truth) {
+      throw InputError(e->setup.scene.path + ": view '" + view.name +
+                       "' has no target: give --target, a \"target\" in the scene, or --truth");
+    }
+    std::ostringstream key;
+    key << "target-v1|" << scene_text << "|" << v << "|" << o.target_spp << "|" << kTargetSeed;
+    for (int i = 0; i < kNumFurParams; ++i) key << "|" << std::setprecision(17) << (*e->truth)[i];
+    const fs::path cache_dir = fs::path(MedullaProfiles::DefaultCacheDir()) / "targets";
+    const fs::path cached = cache_dir / ("target_" + HexHash(key.str()) + ".exr");
+    if (fs::exists(cached)) {
+      try {
+        e->targets.push_back(ReadLuminanceImage(cached.string(), view.camera.width,
+                                                view.camera.height));
+        e->target_cache_note = "target loaded from " + cached.string();
+        continue;
+      } catch (const ImageError&) {
+        LOG(WARNING) << "Re-rendering the unreadable cached target " << cached;
+      }
+    }
+    Image target = RenderImageAt(*e, int(v), *e->truth, o.target_spp, kTargetSeed, "target");
+    std::error_code ec;
+    fs::create_directories(cache_dir, ec);
+    try {
+      WriteImage(cached.string(), target);
+      e->target_cache_note = "target rendered and cached in " + cached.string();
+    } catch (const ImageError& err) {
+      LOG(WARNING) << "Cannot cache the target: " << err.what();
+    }
+    e->targets.push_back(std::move(target));
+  }
+}
+
+Experiment SetUpExperiment(const EstimateOptions& o) {
+  Experiment e;
+  e.is_default = o.scene_path.empty();
+  const std::string scene_path = e.is_default ? DefaultScenePath() : o.scene_path;
+  if (!o.truth_path.empty()) e.truth = LoadFurParams(o.truth_path);
+  else if (e.is_default) e.truth = SeedTruth();
+  e.init = !o.init_path.empty() ? LoadFurParams(o.init_path) : SeedInitial();
+  e.fixed = ParseFixedParameters(o.fix);
+  e.setup = SetUpScene(scene_path, o.threads);
+  for (size_t v = 0; v < e.setup.scene.views.size(); ++v) {
+    e.tracers.push_back(std::make_unique<PathTracer>(*e.setup.fibers, e.setup.scene.views[v],
+                                                     int(v), e.setup.scene.background,
+                                                     e.setup.config, e.setup.render_settings));
+  }
+  LoadTargets(o, &e);
+  e.pool = CoveredPixels(e);
+  if (e.pool.empty()) throw InputError(scene_path + ": the groom covers no pixel of any view");
+  return e;
+}
+
+// Traces the paths of the sampled pixels at p, in parallel; deterministic.
+std::vector<std::shared_ptr<const PathRecord>> TracePixels(const Experiment& e,
+                                                           const std::vector<PixelRef>& pixels,
+                                                           const FurParams<double>& p, int spp,
+                                                           uint64_t seed) {
+  std::vector<std::shared_ptr<const PathRecord>> records(pixels.size());
+  tbb::task_arena arena(e.setup.threads);
+  arena.execute([&] {
+    tbb::parallel_for(size_t(0), pixels.size(), [&](size_t k) {
+      auto record = std::make_shared<PathRecord>();
+      RenderCounters counters;
+      const PixelRef& px = pixels[k];
+      // Each draw gets its own stream, so a pixel drawn twice is traced twice.
+      e.tracers[px.view]->TracePixel(px.x, px.y, p, spp, HashSeed(seed, {k}), record.get(),
+                                     &counters);
+      records[k] = std::move(record);
+    });
+  });
+  return records;
+}
+
+double RelativeWeight(double target) { return 1.0 / (target * target + kRelativeFloor); }
+
+struct HistoryRow {
+  double seconds;
+  double loss;
+  FurParams<double> params;
+};
+
+struct SolveResult {
+  FurParams<double> params;
+  std::vector<HistoryRow> history;
+  int iterations = 0;
+  double wall_seconds = 0.0;
+  bool interrupted = false;
+  std::vector<std::string> notes;
+};
+
+class StopOnInterrupt : public ceres::IterationCallback {
+ public:
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
+    return Interrupted() ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
+  }
+};
+
+void PrintProgress(const char* solver, int iteration, double loss, double seconds) {
+  std::fprintf(stderr, "%s iteration %4d  loss %.4e  %7.1f s\n", solver, iteration, loss, seconds);
+}
+
+// Levenberg-Marquardt on stochastic pixel subsets: each outer iteration draws
+// a subset, traces its paths once at the current estimate and lets Ceres' LM
+// (with the bounds) minimise the replayed residuals; the estimate is the mean
+// of the last third of the outer iterates, which averages out the subsets'
+// noise.
+SolveResult SolveLm(const EstimateOptions& o, const Experiment& e) {
+  SolveResult result;
+  const auto start = Clock::now();
+  const PixelSampler sampler(e.pool, o.sampling == "uniform" ? PixelSampling::kUniform
+                                                             : PixelSampling::kBalanced);
+  Rng rng(HashSeed(o.seed, {0x11}));
+  FurParams<double> x = e.init;
+  std::vector<FurParams<double>> iterates;
+  StopOnInterrupt stop;
+  for (int k = 0; k < o.lm_max_outer; ++k) {
+    if (Interrupted()) break;
+    if (o.time_budget > 0.0 && SecondsSince(start) > o.time_budget) break;
+    const std::vector<SampledPixel> drawn = sampler.Draw(o.lm_pixels, rng);
+    std::vector<PixelRef> pixels;
+    for (const SampledPixel& s : drawn) pixels.push_back(sampler.pixel(s.index));
+    const auto records = TracePixels(e, pixels, x, o.lm_spp, HashSeed(o.seed, {0x12, uint64_t(k)}));
+
+    ceres::Problem::Options problem_options;
+    ceres::Problem problem(problem_options);
+    FurParams<double> y = x;
+    for (size_t j = 0; j < pixels.size(); ++j) {
+      const double scale =
+          std::sqrt(drawn[j].weight * RelativeWeight(pixels[j].target) / double(pixels.size()));
+      problem.AddResidualBlock(
+          new PixelResidual(records[j], pixels[j].target, scale, e.setup.config), nullptr,
+          y.v.data());
+    }
+    ConfigureFurParameterBlock(&problem, y.v.data(), e.fixed);
+    ceres::Solver::Options options;
+    options.minimizer_type = ceres::TRUST_REGION;
+    options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+    options.linear_solver_type = ceres::DENSE_QR;
+    options.max_num_iterations = o.lm_inner;
+    options.num_threads = e.setup.threads;
+    options.logging_type = ceres::SILENT;
+    options.callbacks.push_back(&stop);
+    ceres::Solver::Summary summary;
+    ceres::Solve(options, &problem, &summary);
+    // The subset's cost at x before the step: an unbiased estimate (fresh
+    // pixels, fresh paths) of the relative error at the current estimate.
+    const double loss = 2.0 * summary.initial_cost;
+    result.history.push_back({SecondsSince(start), loss, x});
+    PrintProgress("lm", k, loss, SecondsSince(start));
+    if (summary.termination_type == ceres::USER_FAILURE) {
+      result.notes.push_back("outer iteration " + std::to_string(k) + ": " + summary.message);
+    }
+    bool finite = true;
+    for (double v : y.v) finite = finite && std::isfinite(v);
+    if (!finite) {
+      result.notes.push_back("outer iteration " + std::to_string(k) +
+                             ": non-finite step rejected");
+      continue;
+    }
+    x = y;
+    iterates.push_back(x);
+    ++result.iterations;
+  }
+  result.interrupted = Interrupted();
+  // Tail average of the outer iterates (fixed parameters stay bit-identical).
+  const int n = int(iterates.size());
+  const int tail = std::max(1, n / 3);
+  FurParams<double> mean = e.init;
+  if (n > 0) {
+    for (int i = 0; i < kNumFurParams; ++i) {
+      if (std::binary_search(e.fixed.begin(), e.fixed.end(), i)) continue;
+      double sum = 0.0;
+      for (int j = n - tail; j < n; ++j) sum += iterates[j][i];
+      mean[i] = std::clamp(sum / tail, kFurParamBounds[i].lower, kFurParamBounds[i].upper);
+    }
+  }
+  result.params = mean;
+  result.wall_seconds = SecondsSince(start);
+  return result;
+}
+
+// Adam as the paper ran it: each step draws `batch` random pixels, estimates
+// their radiance with `spp` paths and their derivatives with `deriv_spp`
+// independent paths, forms the gradient of the squared-error loss, takes an
+// Adam step (per parameter, scaled by its bound range) and projects it onto
+// the bounds.
+SolveResult SolveAdam(const EstimateOptions& o, const Experiment& e) {
+  SolveResult result;
+  const auto start = Clock::now();
+  const double budget = o.time_budget > 0.0 ? o.time_budget : 600.0;
+  const PixelSampler sampler(e.pool, PixelSampling::kUniform);
+  Rng rng(HashSeed(o.seed, {0x21}));
+  FurParams<double> x = e.init;
+  constexpr double kBeta1 = 0.9, kBeta2 = 0.999, kEpsilon = 1e-8;
+  std::array<double, kNumFurParams> m{}, v{};
+  BcsdfConfig config = e.setup.config;
+  for (int step = 0; o.adam_steps <= 0 || step < o.adam_steps; ++step) {
+    if (Interrupted() || SecondsSince(start) > budget) break;
+    const std::vector<SampledPixel> drawn = sampler.Draw(o.batch, rng);
+    std::vector<PixelRef> pixels;
+    for (const SampledPixel& s : drawn) pixels.push_back(sampler.pixel(s.index));
+    const auto radiance = TracePixels(e, pixels, x, o.spp, HashSeed(o.seed, {0x22, uint64_t(step)}));
+    const auto derivative =
+        TracePixels(e, pixels, x, o.deriv_spp, HashSeed(o.seed, {0x23, uint64_t(step)}));
+    FurParams<Jet10> xj;
+    for (int i = 0; i < kNumFurParams; ++i) xj[i] = Jet10(x[i], i);
+    std::array<double, kNumFurParams> grad{};
+    double loss = 0.0;
+    for (size_t j = 0; j < pixels.size(); ++j) {
+      const double value = ReplayPath(*radiance[j], x, config);
+      const Jet10 d = ReplayPath(*derivative[j], xj, config);
+      const double r = pixels[j].target - value;
+      loss += r * r * RelativeWeight(pixels[j].target) / double(pixels.size());
+      for (int i = 0; i < kNumFurParams; ++i) grad[i] += -2.0 * r * d.v[i] / double(pixels.size());
+    }
+    result.history.push_back({SecondsSince(start), loss, x});
+    if (step % 10 == 0) PrintProgress("adam", step, loss, SecondsSince(start));
+    bool finite = true;
+    for (double g : grad) finite = finite && std::isfinite(g);
+    if (!finite) {
+      result.notes.push_back("step " + std::to_string(step) + ": non-finite gradient rejected");
+      continue;
+    }
+    const double t = step + 1.0;
+    for (int i = 0; i < kNumFurParams; ++i) {
+      if (std::binary_search(e.fixed.begin(), e.fixed.end(), i)) continue;
+      m[i] = kBeta1 * m[i] + (1.0 - kBeta1) * grad[i];
+      v[i] = kBeta2 * v[i] + (1.0 - kBeta2) * grad[i] * grad[i];
+      const double m_hat = m[i] / (1.0 - std::pow(kBeta1, t));
+      const double v_hat = v[i] / (1.0 - std::pow(kBeta2, t));
+      x[i] -= o.lr * kFurParamBounds[i].range() * m_hat / (std::sqrt(v_hat) + kEpsilon);
+    }
+    ProjectOntoBounds(x.v.data());
+    for (int i : e.fixed) x[i] = e.init[i];
+    ++result.iterations;
+  }
+  result.interrupted = Interrupted();
+  result.params = x;
+  result.wall_seconds = SecondsSince(start);
+  return result;
+}
+
+// Standard deviations from ceres::Covariance at the solution, on a fresh
+// subset; null for fixed parameters and for those the images cannot
+// determine (their direction lies in the near-null space of J).
+std::array<std::optional<double>, kNumFurParams> Uncertainty(const EstimateOptions& o,
+                                                             const Experiment& e,
+                                                             const FurParams<double>& p,
+                                                             std::vector<std::string>* undetermined) {
+  std::array<std::optional<double>, kNumFurParams> sd;
+  const PixelSampler sampler(e.pool, PixelSampling::kUniform);
+  Rng rng(HashSeed(o.seed, {0x31}));
+  const int count = std::min<int>(2048, int(e.pool.size()) * 4);
+  const std::vector<SampledPixel> drawn = sampler.Draw(count, rng);
+  std::vector<PixelRef> pixels;
+  for (const SampledPixel& s : drawn) pixels.push_back(sampler.pixel(s.index));
+  const auto records = TracePixels(e, pixels, p, o.lm_spp, HashSeed(o.seed, {0x32}));
+  FurParams<double> y = p;
+  ceres::Problem problem;
+  for (size_t j = 0; j < pixels.size(); ++j) {
+    const double scale = std::sqrt(RelativeWeight(pixels[j].target) / double(pixels.size()));
+    problem.AddResidualBlock(new PixelResidual(records[j], pixels[j].target, scale, e.setup.config),
+                             nullptr, y.v.data());
+  }
+  ConfigureFurParameterBlock(&problem, y.v.data(), e.fixed);
+  if (int(e.fixed.size()) == kNumFurParams) return sd;
+
+  // J in units of each parameter's range, for the null-space test.
+  double cost = 0.0;
+  ceres::CRSMatrix crs;
+  std::vector<double> residuals;
+  ceres::Problem::EvaluateOptions eval;
+  problem.Evaluate(eval, &cost, &residuals, nullptr, &crs);
+  std::vector<int> free;
+  for (int i = 0; i < kNumFurParams; ++i) {
+    if (!std::binary_search(e.fixed.begin(), e.fixed.end(), i)) free.push_back(i);
+  }
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, kNumFurParams);
+  for (int r = 0; r < crs.num_rows; ++r) {
+    for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) J(r, crs.cols[k]) = crs.values[k];
+  }
+  Eigen::MatrixXd Js(J.rows(), int(free.size()));
+  for (int c = 0; c < int(free.size()); ++c) Js.col(c) = J.col(free[c]) * kFurParamBounds[free[c]].range();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Js.transpose() * Js);
+  const double max_eig = std::max(eig.eigenvalues().maxCoeff(), 1e-300);
+  std::vector<bool> weak(kNumFurParams, false);
+  for (int k = 0; k < eig.eigenvalues().size(); ++k) {
+    if (eig.eigenvalues()(k) > 1e-10 * max_eig) continue;
+    for (int c = 0; c < int(free.size()); ++c) {
+      if (std::pow(eig.eigenvectors()(c, k), 2) > 0.25) weak[free[c]] = true;
+    }
+  }
+
+  ceres::Covariance::Options cov_options;
+  cov_options.algorithm_type = ceres::DENSE_SVD;
+  cov_options.null_space_rank = -1;
+  cov_options.min_reciprocal_condition_number = 1e-14;
+  cov_options.num_threads = e.setup.threads;
+  ceres::Covariance covariance(cov_options);
+  std::vector<std::pair<const double*, const double*>> blocks = {{y.v.data(), y.v.data()}};
+  if (!covariance.Compute(blocks, &problem)) return sd;
+  double c[kNumFurParams * kNumFurParams];
+  covariance.GetCovarianceBlock(y.v.data(), y.v.data(), c);
+  // Ceres assumes unit residual variance; scale by the residuals' own.
+  const double dof = std::max(1.0, double(residuals.size()) - double(free.size()));
+  double rss = 0.0;
+  for (double r : residuals) rss += r * r;
+  const double sigma2 = rss / dof;
+  for (int i : free) {
+    const double var = c[i * kNumFurParams + i] * sigma2;
+    if (weak[i] || !(var >= 0.0) || !std::isfinite(var)) {
+      undetermined->push_back(std::string(kFurParamNames[i]));
+      continue;
+    }
+    sd[i] = std::sqrt(var);
+  }
+  return sd;
+}
+
+nlohmann::json ParamsJson(const FurParams<double>& p) { return FurParamsToJson(p); }
+
+std::string ViewFile(const Experiment& e, const std::string& stem, int view, const char* ext) {
+  const bool several = e.setup.scene.views.size() > 1;
+  return stem + (several ? "_" + e.setup.scene.views[view].name : std::string()) + ext;
+}
+
+}  // namespace
+
+void AddEstimateOptions(CLI::App& app, EstimateOptions* o) {
+  app.add_option("--solver", o->solver, "lm (default) or adam")
+      ->check(CLI::IsMember({"lm", "adam"}));
+  app.add_option("--scene", o->scene_path, "Scene file (default: the built-in experiment)");
+  app.add_option("--target", o->target_path, "Target image of a single-view scene");
+  app.add_option("--init", o->init_path, "Initial parameters (default: the seed's)");
+  app.add_option("--truth", o->truth_path, "True parameters, if known (renders the target)");
+  app.add_option("--fix", o->fix, "Parameters held fixed, e.g. kappa,g");
+  app.add_option("--out", o->out_dir, "Output folder");
+  app.add_option("--seed", o->seed, "Random seed");
+  app.add_option("--threads", o->threads, "Threads (0: all cores)")->check(CLI::Range(0, 1024));
+  app.add_option("--time-budget", o->time_budget, "Seconds of estimation at most")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--lm-pixels", o->lm_pixels, "LM: pixels per outer iteration")
+      ->check(CLI::Range(1, 1 << 22));
+  app.add_option("--lm-spp", o->lm_spp, "LM: paths per pixel")->check(CLI::Range(1, 1 << 20));
+  app.add_option("--lm-inner", o->lm_inner, "LM: iterations per subset")->check(CLI::Range(1, 1000));
+  app.add_option("--lm-outer", o->lm_max_outer, "LM: outer iterations at most")
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--sampling", o->sampling, "LM pixel sampling: balanced or uniform")
+      ->check(CLI::IsMember({"balanced", "uniform"}));
+  app.add_option("--batch", o->batch, "Adam: pixels per step")->check(CLI::Range(1, 1 << 20));
+  app.add_option("--spp", o->spp, "Adam: radiance paths per pixel")->check(CLI::Range(1, 1 << 24));
+  app.add_option("--deriv-spp", o->deriv_spp, "Adam: derivative paths per pixel")
+      ->check(CLI::Range(1, 1 << 24));
+  app.add_option("--lr", o->lr, "Adam: step, as a fraction of each bound range")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--adam-steps", o->adam_steps, "Adam: steps at most (0: time budget)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--target-spp", o->target_spp, "Paths per pixel of rendered targets")
+      ->check(CLI::Range(1, 1 << 24));
+  app.add_option("--eval-spp", o->eval_spp, "Paths per pixel of the final evaluation render")
+      ->check(CLI::Range(1, 1 << 24));
+}
+
+int RunEstimate(const EstimateOptions& o) {
+  std::error_code ec;
+  fs::create_directories(o.out_dir, ec);
+  if (ec || !fs::is_directory(o.out_dir)) {
+    throw InputError(o.out_dir + ": cannot create the output folder");
+  }
+  {
+    // Fail now, not after the estimate, if the folder is not writable.
+    const fs::path probe = fs::path(o.out_dir) / ".hairceres_write_test";
+    std::ofstream test(probe);
+    if (!test) throw InputError(o.out_dir + ": output folder is not writable");
+    test.close();
+    fs::remove(probe, ec);
+  }
+  Experiment e = SetUpExperiment(o);
+  std::fprintf(stderr, "%s; %zu covered pixels in %zu view(s)\n",
+               e.is_default ? "default experiment" : e.setup.scene.path.c_str(), e.pool.size(),
+               e.setup.scene.views.size());
+
+  g_interrupts = 0;
+  auto previous = std::signal(SIGINT, OnInterrupt);
+  SolveResult result = o.solver == "adam" ? SolveAdam(o, e) : SolveLm(o, e);
+  std::signal(SIGINT, previous == SIG_ERR ? SIG_DFL : previous);
+  for (const std::string& note : result.notes) LOG(WARNING) << note;
+
+  // Final evaluation: render at the estimate with its own seed; the relative
+  // error against the target over every pixel of every view.
+  const fs::path out(o.out_dir);
+  std::optional<double> rel_mse;
+  std::array<std::optional<double>, kNumFurParams> sd;
+  std::vector<std::string> undetermined;
+  if (!result.interrupted) {
+    double sum = 0.0;
+    size_t count = 0;
+    for (size_t v = 0; v < e.targets.size(); ++v) {
+      const Image estimate = RenderImageAt(e, int(v), result.params, o.eval_spp, kEvalSeed, "estimate");
+      const Image& target = e.targets[v];
+      for (size_t k = 0; k < target.pixels.size(); ++k) {
+        const double d = double(estimate.pixels[k]) - double(target.pixels[k]);
+        sum += d * d / (double(target.pixels[k]) * target.pixels[k] + kRelativeFloor);
+        ++count;
+      }
+      WriteImage((out / ViewFile(e, "estimate", int(v), ".exr")).string(), estimate);
+      WriteImage((out / ViewFile(e, "estimate", int(v), ".png")).string(), estimate);
+    }
+    rel_mse = sum / double(std::max<size_t>(1, count));
+    sd = Uncertainty(o, e, result.params, &undetermined);
+    if (!undetermined.empty()) {
+      std::string names;
+      for (const std::string& n : undetermined) names += (names.empty() ? "" : ", ") + n;
+      std::fprintf(stderr, "warning: the images cannot determine %s (uncertainty null)\n",
+                   names.c_str());
+    }
+  }
+  for (size_t v = 0; v < e.targets.size(); ++v) {
+    WriteImage((out / ViewFile(e, "target", int(v), ".exr")).string(), e.targets[v]);
+    WriteImage((out / ViewFile(e, "target", int(v), ".png")).string(), e.targets[v]);
+  }
+
+  std::ostringstream csv;
+  csv << std::setprecision(10) << "seconds,loss";
+  for (auto name : kFurParamNames) csv << "," << name;
+  csv << "\n";
+  for (const HistoryRow& row : result.history) {
+    csv << row.seconds << "," << row.loss;
+    for (double v : row.params.v) csv << "," << v;
+    csv << "\n";
+  }
+  WriteFileAtomically((out / "history.csv").string(), csv.str());
+
+  nlohmann::json uncertainty = nlohmann::json::object();
+  for (int i = 0; i < kNumFurParams; ++i) {
+    uncertainty[std::string(kFurParamNames[i])] =
+        sd[i] ? nlohmann::json(*sd[i]) : nlohmann::json(nullptr);
+  }
+  nlohmann::json j = {
+      {"solver", o.solver},
+      {"params", ParamsJson(result.params)},
+      {"init", ParamsJson(e.init)},
+      {"truth", e.truth ? ParamsJson(*e.truth) : nlohmann::json(nullptr)},
+      {"uncertainty", uncertainty},
+      {"image_rel_mse", rel_mse ? nlohmann::json(*rel_mse) : nlohmann::json(nullptr)},
+      {"wall_seconds", result.wall_seconds},
+      {"iterations", result.iterations},
+      {"interrupted", result.interrupted},
+      {"history", "history.csv"},
+  };
+  j["settings"] = {{"scene", e.setup.scene.path},  {"seed", o.seed},
+                   {"threads", e.setup.threads},   {"fixed", nlohmann::json::array()},
+                   {"lm_pixels", o.lm_pixels},     {"lm_spp", o.lm_spp},
+                   {"lm_inner", o.lm_inner},       {"lm_max_outer", o.lm_max_outer},
+                   {"sampling", o.sampling},       {"batch", o.batch},
+                   {"spp", o.spp},                 {"deriv_spp", o.deriv_spp},
+                   {"lr", o.lr},                   {"target_spp", o.target_spp},
+                   {"eval_spp", o.eval_spp},       {"time_budget", o.time_budget}};
+  for (int i : e.fixed) j["settings"]["fixed"].push_back(std::string(kFurParamNames[i]));
+  j["undetermined"] = undetermined;
+  if (!result.notes.empty()) j["notes"] = result.notes;
+  WriteFileAtomically((out / "result.json").string(), j.dump(2) + "\n");
+
+  std::fprintf(stderr, "%s: %d iterations in %.1f s%s; image_rel_mse %s; wrote %s\n",
+               o.solver.c_str(), result.iterations, result.wall_seconds,
+               result.interrupted ? " (interrupted)" : "",
+               rel_mse ? std::to_string(*rel_mse).c_str() : "not evaluated",
+               (out / "result.json").string().c_str());
+  return result.interrupted ? 130 : 0;
+}
+
+}  // namespace hairceres

@@ -1,0 +1,53 @@
+// The estimator: recovers the ten fur parameters from target images of a
+// known groom under known lights, with the paper's Adam baseline or
+// Levenberg-Marquardt on stochastic pixel subsets.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "cost/pixel_sampling.h"
+
+namespace CLI {
+class App;
+}
+
+namespace hairceres {
+
+struct EstimateOptions {
+  std::string solver = "lm";  // "lm" or "adam"
+  std::string scene_path;     // empty: the default experiment
+  std::string target_path;    // a single view's target image
+  std::string init_path, truth_path;
+  std::string fix;            // "kappa,g"
+  std::string out_dir = "out";
+  uint64_t seed = 1;
+  int threads = 0;
+  double time_budget = 0.0;   // seconds; 0: the solver's own stopping rule
+
+  // Levenberg-Marquardt on stochastic subsets.
+  int lm_pixels = 512;        // pixels per outer iteration
+  int lm_spp = 32;            // paths per pixel, traced once per outer iteration
+  int lm_inner = 6;           // LM iterations on one subset's replayed residuals
+  int lm_max_outer = 40;
+  std::string sampling = "balanced";  // or "uniform"
+
+  // Adam, as the paper ran it.
+  int batch = 16;
+  int spp = 8192;             // radiance samples per pixel
+  int deriv_spp = 128;        // independent derivative samples per pixel
+  double lr = 0.01;           // fraction of each parameter's bound range per unit step
+  int adam_steps = 0;         // 0: until the time budget (default 600 s)
+
+  // Target and final evaluation renders.
+  int target_spp = 1024;
+  int eval_spp = 1024;
+};
+
+void AddEstimateOptions(CLI::App& app, EstimateOptions* options);
+
+// Runs one estimate and writes result.json, history.csv and the images into
+// options.out_dir. Returns the exit status (130 when interrupted).
+int RunEstimate(const EstimateOptions& options);
+
+}  // namespace hairceres
