@@ -24,11 +24,12 @@
 
 #include "commands.h"
 #include "cost/fur_problem.h"
+#include "cost/medulla_range.h"
 #include "cost/parameter_block.h"
 #include "cost/pixel_residual.h"
 #include "render/image_io.h"
 #include "render/render_image.h"
-#include "scene_setup.h"
+#include "render/scene_setup.h"
 
 namespace hairceres {
 namespace {
@@ -192,7 +193,8 @@ Experiment SetUpExperiment(const EstimateOptions& o) {
   else if (e.is_default) e.truth = SeedTruth();
   e.init = !o.init_path.empty() ? LoadFurParams(o.init_path) : SeedInitial();
   e.fixed = ParseFixedParameters(o.fix);
-  e.setup = SetUpScene(scene_path, o.threads);
+  // Built over the range the bounds and the fixed parameters can reach.
+  e.setup = SetUpScene(scene_path, o.threads, ReachableMedullaRange(e.init, e.fixed));
   for (size_t v = 0; v < e.setup.scene.views.size(); ++v) {
     e.tracers.push_back(std::make_unique<PathTracer>(*e.setup.fibers, e.setup.scene.views[v],
                                                      int(v), e.setup.scene.background,

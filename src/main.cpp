@@ -9,6 +9,18 @@
 #include "estimate.h"
 #include "cost/parameter_block.h"
 #include "render/image_io.h"
+#include "render/scene.h"
+
+namespace {
+
+bool IsBadInput(const std::exception& e) {
+  using namespace hairceres;
+  return dynamic_cast<const InputError*>(&e) || dynamic_cast<const ParamError*>(&e) ||
+         dynamic_cast<const ImageError*>(&e) || dynamic_cast<const SceneError*>(&e) ||
+         dynamic_cast<const GroomError*>(&e);
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   google::InitGoogleLogging(argv[0]);
@@ -45,17 +57,10 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("bcsdf")) return hairceres::RunBcsdfCommand(bcsdf_options);
     if (app.got_subcommand("render")) return hairceres::RunRenderCommand(render_options);
     return hairceres::RunEstimate(estimate_options);
-  } catch (const hairceres::InputError& e) {
-    std::cerr << "hairceres: " << e.what() << "\n";
-    return 2;
-  } catch (const hairceres::ParamError& e) {
-    std::cerr << "hairceres: " << e.what() << "\n";
-    return 2;
-  } catch (const hairceres::ImageError& e) {
-    std::cerr << "hairceres: " << e.what() << "\n";
-    return 2;
   } catch (const std::exception& e) {
-    std::cerr << "hairceres: error: " << e.what() << "\n";
-    return 1;
+    // Bad input (exit 2) names its file or parameter; anything else is ours (exit 1).
+    const bool bad_input = IsBadInput(e);
+    std::cerr << "hairceres: " << (bad_input ? "" : "error: ") << e.what() << "\n";
+    return bad_input ? 2 : 1;
   }
 }

@@ -11,7 +11,7 @@
 #include "commands.h"
 #include "cost/parameter_block.h"
 #include "render/render_image.h"
-#include "scene_setup.h"
+#include "render/scene_setup.h"
 
 namespace hairceres {
 namespace {

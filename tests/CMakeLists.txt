@@ -19,6 +19,7 @@ if(BENCH_SOURCES)
   target_link_libraries(hairceres_bench PRIVATE hairceres_cost hairceres_render benchmark::benchmark
                                                 embree TBB::tbb)
   target_compile_definitions(hairceres_bench PRIVATE
+    HAIRCERES_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     HAIRCERES_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
   # CI runs the benchmarks only as a smoke test.
   add_test(NAME benchmark_smoke COMMAND hairceres_bench --benchmark_min_time=0.01)

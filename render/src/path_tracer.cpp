@@ -103,6 +103,8 @@ void PathTracer::TracePath(const FurParams<double>& p, Rng& rng, double px, doub
     const double h = std::clamp(-double(hit->h), -1.0, 1.0);
     const double cos_i = std::max(std::cos(theta_i), kMinCosTheta);
     const float exit_t = float(settings_.exit_radii * hit->radius);
+    // Light sampling's MIS weight and the continuation share one sampler.
+    const BcsdfSampler sampler(p, config_, theta_i, h);
 
     // Next-event estimation: one light, MIS against BCSDF sampling.
     if (light_selector_.size() > 0) {
@@ -118,7 +120,7 @@ void PathTracer::TracePath(const FurParams<double>& p, Rng& rng, double px, doub
         if (tfar > exit_t && !fibers_.Occluded(ToFloat(position), ToFloat(ls.wi), exit_t, tfar)) {
           const BcsdfQuery q{theta_i, frame.Theta(ls.wi), frame.Phi(ls.wi), h};
           double weight = 1.0;
-          if (!ls.is_delta) weight = PowerHeuristic(pmf * ls.pdf, BcsdfPdf(p, config_, q));
+          if (!ls.is_delta) weight = PowerHeuristic(pmf * ls.pdf, sampler.Pdf(q.theta_o, q.phi));
           const double factor = ls.radiance * cos_i * weight / (pmf * ls.pdf);
           if (factor > 0.0) {
             ops.push_back({q, factor, PathOp::kConnect});
@@ -131,7 +133,7 @@ void PathTracer::TracePath(const FurParams<double>& p, Rng& rng, double px, doub
     // BCSDF sampling: the continuation, and the lights it reaches.
     BcsdfSample s;
     const std::array<double, 4> u = {rng.Uniform(), rng.Uniform(), rng.Uniform(), rng.Uniform()};
-    if (!SampleBcsdf(p, config_, theta_i, h, u, &s)) break;
+    if (!sampler.Sample(u, &s)) break;
     ++counters->lobe_samples[s.lobe];
     const BcsdfQuery q{theta_i, s.theta_o, s.phi, h};
     ops.push_back({q, cos_i / s.pdf, PathOp::kContinue});

@@ -224,18 +224,38 @@ struct BcsdfSample {
   int lobe = -1;     // the lobe it was drawn from
 };
 
-// Picks a lobe with probability proportional to its attenuation (luminance),
-// then theta_o from d'Eon's sampler of M (shifted by the tilt) and phi from the
-// wrapped Gaussian, or for the scattered lobes phi from the CN spline and
-// sin(theta_o) uniform. Uses the four uniforms u. Returns false if every lobe
-// has zero attenuation.
+// Samples omega_o at one fibre vertex (fixed theta_i, h) and evaluates the
+// mixture pdf, sharing everything that depends only on (theta_i, h): the
+// crossing, the lobe probabilities, and the medulla's contracted phi
+// distribution. Picks a lobe with probability proportional to its
+// attenuation (luminance), then theta_o from d'Eon's sampler of M (shifted by
+// the tilt) and phi from the wrapped Gaussian, or for the scattered lobes phi
+// from the CN spline and sin(theta_o) uniform.
+class BcsdfSampler {
+ public:
+  BcsdfSampler(const FurParams<double>& p, const BcsdfConfig& config, double theta_i, double h);
+
+  // Uses the four uniforms u. False if every lobe has zero attenuation.
+  bool Sample(const std::array<double, 4>& u, BcsdfSample* sample) const;
+  // The mixture pdf per unit solid angle of a direction omega_o.
+  double Pdf(double theta_o, double phi) const;
+  const std::array<double, kNumLobes>& probabilities() const { return probabilities_; }
+
+ private:
+  double LobePdf(int lobe, double theta_o, double phi) const;
+  double AzimuthalWidth(int lobe) const { return beta_n_ * std::sqrt(lobe + 1.0); }
+
+  double theta_i_;
+  FiberCrossing<double> c_;
+  double alpha_, beta_m_, beta_n_;
+  MedullaPhiDistribution phi_distribution_;  // when the medulla is hit
+  std::array<double, kNumLobes> probabilities_{};
+};
+
+// One-shot forms of BcsdfSampler.
 bool SampleBcsdf(const FurParams<double>& p, const BcsdfConfig& config, double theta_i, double h,
                  const std::array<double, 4>& u, BcsdfSample* sample);
-
-// The mixture pdf (per unit solid angle) of SampleBcsdf for a direction.
 double BcsdfPdf(const FurParams<double>& p, const BcsdfConfig& config, const BcsdfQuery& q);
-
-// The lobe-selection probabilities of SampleBcsdf at (theta_i, h).
 std::array<double, kNumLobes> LobeSelectionProbabilities(const FurParams<double>& p,
                                                          const BcsdfConfig& config,
                                                          double theta_i, double h);

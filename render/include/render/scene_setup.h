@@ -25,7 +25,10 @@ struct SceneSetup {
   nlohmann::json seconds = nlohmann::json::object();  // per phase
 };
 
-// Throws InputError (bad scene or groom file) naming the file.
-SceneSetup SetUpScene(const std::string& scene_path, int threads);
+// Throws SceneError or GroomError (bad scene or groom file) naming the file.
+// The medulla profiles cover `medulla_range` (DefaultMedullaRange(): all the
+// parameter bounds can reach).
+SceneSetup SetUpScene(const std::string& scene_path, int threads,
+                      const MedullaRange& medulla_range = DefaultMedullaRange());
 
 }  // namespace hairceres

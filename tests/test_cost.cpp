@@ -1,0 +1,183 @@
+// The cost library: the pixel residual's Jacobian (central differences),
+// bounds and frozen parameters on a problem, unbiased pixel sampling, and the
+// medulla range that the bounds and fixed parameters reach.
+#include <cmath>
+#include <cstring>
+
+#include <ceres/ceres.h>
+#include <gtest/gtest.h>
+
+#include "cost/fur_problem.h"
+#include "cost/medulla_range.h"
+#include "cost/pixel_residual.h"
+#include "cost/pixel_sampling.h"
+#include "test_support.h"
+
+namespace hairceres {
+namespace {
+
+using testing::DefaultTestProfiles;
+using testing::TestRng;
+
+// A record of a few synthetic paths: a light connection at the first vertex
+// and a continuation with an emission, as the tracer writes them.
+std::shared_ptr<PathRecord> SyntheticRecord(TestRng& rng, int paths) {
+  auto record = std::make_shared<PathRecord>();
+  for (int k = 0; k < paths; ++k) {
+    const BcsdfQuery a{rng.Uniform(-1.2, 1.2), rng.Uniform(-1.2, 1.2), rng.Uniform(-kPi, kPi),
+                       rng.Uniform(-1.0, 1.0)};
+    const BcsdfQuery b{a.theta_i, rng.Uniform(-1.2, 1.2), rng.Uniform(-kPi, kPi), a.h};
+    record->ops.push_back({a, rng.Uniform(0.5, 2.0), PathOp::kConnect});
+    record->ops.push_back({b, rng.Uniform(0.5, 2.0), PathOp::kContinue});
+    record->ops.push_back({{}, rng.Uniform(0.1, 1.0), PathOp::kEmit});
+    record->ops.push_back({{}, 0.0, PathOp::kPathEnd});
+    ++record->num_paths;
+  }
+  return record;
+}
+
+// The residual's Jacobian against Richardson-extrapolated central differences
+// of the residual itself, each partial times its parameter's range compared
+// with the largest such product (per-component relative errors mean nothing
+// for partials twelve orders below the others).
+TEST(PixelResidual, JacobianMatchesCentralDifferences) {
+  const BcsdfConfig config{&DefaultTestProfiles(), kAllLobes};
+  TestRng rng(41);
+  for (int trial = 0; trial < 20; ++trial) {
+    const auto record = SyntheticRecord(rng, 4);
+    const FurParams<double> p = testing::RandomParams(rng, 0.05);
+    const PixelResidual cost(record, 0.3, 1.7, config);
+    const auto residual = [&](int i, double delta) {
+      FurParams<double> x = p;
+      x[i] += delta;
+      const double* blocks[] = {x.v.data()};
+      double r = 0.0;
+      EXPECT_TRUE(cost.Evaluate(blocks, &r, nullptr));
+      return r;
+    };
+    const double* blocks[] = {p.v.data()};
+    double r = 0.0, jacobian[kNumFurParams];
+    double* jacobians[] = {jacobian};
+    ASSERT_TRUE(cost.Evaluate(blocks, &r, jacobians));
+    EXPECT_EQ(r, residual(0, 0.0));
+    double scale = 0.0;
+    for (int i = 0; i < kNumFurParams; ++i) {
+      scale = std::max(scale, std::abs(jacobian[i]) * kFurParamBounds[i].range());
+    }
+    for (int i = 0; i < kNumFurParams; ++i) {
+      const double range = kFurParamBounds[i].range();
+      const double step = 1e-4 * range;
+      const double fd = (8.0 * (residual(i, step) - residual(i, -step)) -
+                         (residual(i, 2.0 * step) - residual(i, -2.0 * step))) /
+                        (12.0 * step);
+      // The floor is the differences' rounding limit, ~1e-16 |r| / 1e-4.
+      EXPECT_LE(std::abs(jacobian[i] - fd) * range, 1e-5 * scale + 1e-10 * std::abs(r))
+          << "trial " << trial << " " << kFurParamNames[i] << ": " << jacobian[i] << " vs " << fd;
+    }
+  }
+}
+
+TEST(PixelResidual, NonFiniteValuesAreRejected) {
+  const BcsdfConfig config{&DefaultTestProfiles(), kAllLobes};
+  TestRng rng(43);
+  auto record = SyntheticRecord(rng, 1);
+  record->ops[0].factor = std::numeric_limits<double>::infinity();
+  const PixelResidual cost(record, 0.3, 1.0, config);
+  FurParams<double> p = SeedTruth();
+  const double* blocks[] = {p.v.data()};
+  double r = 0.0, j[kNumFurParams];
+  double* jacobians[] = {j};
+  EXPECT_FALSE(cost.Evaluate(blocks, &r, nullptr));
+  EXPECT_FALSE(cost.Evaluate(blocks, &r, jacobians));
+}
+
+// LM on a problem with bounds keeps every parameter inside them, and frozen
+// parameters bit-identical, also with a target whose truth sits on a bound.
+TEST(FurProblem, BoundsHoldAndFixedParametersStayBitIdentical) {
+  const BcsdfConfig config{&DefaultTestProfiles(), kAllLobes};
+  TestRng rng(47);
+  FurParams<double> truth = SeedTruth();  // sigma_m_a = 0: on its lower bound
+  std::vector<std::shared_ptr<PathRecord>> records;
+  for (int k = 0; k < 60; ++k) records.push_back(SyntheticRecord(rng, 3));
+  FurParams<double> x = SeedInitial();
+  const FurParams<double> start = x;
+  ceres::Problem problem;
+  for (const auto& r : records) {
+    const double target = ReplayPath(*r, truth, config);
+    problem.AddResidualBlock(new PixelResidual(r, target, 1.0, config), nullptr, x.v.data());
+  }
+  const std::vector<int> fixed = ParseFixedParameters("kappa, g");
+  ASSERT_EQ(fixed, (std::vector<int>{kKappa, kG}));
+  ConfigureFurParameterBlock(&problem, x.v.data(), fixed);
+  ceres::Solver::Options options;
+  options.max_num_iterations = 30;
+  options.linear_solver_type = ceres::DENSE_QR;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  EXPECT_LT(summary.final_cost, summary.initial_cost);
+  for (int i = 0; i < kNumFurParams; ++i) {
+    EXPECT_GE(x[i], kFurParamBounds[i].lower) << kFurParamNames[i];
+    EXPECT_LE(x[i], kFurParamBounds[i].upper) << kFurParamNames[i];
+  }
+  EXPECT_EQ(std::memcmp(&x[kKappa], &start[kKappa], sizeof(double)), 0);
+  EXPECT_EQ(std::memcmp(&x[kG], &start[kG], sizeof(double)), 0);
+  EXPECT_THROW(ParseFixedParameters("kappa,gamma"), ParamError);
+}
+
+// The balanced sampler's weights make the subset mean an unbiased estimate of
+// the pool mean: over many draws the weighted mean of a pixel function agrees
+// with its pool mean within 4 standard errors.
+TEST(PixelSampler, BalancedWeightsAreUnbiased) {
+  TestRng values(53);
+  std::vector<PixelRef> pool;
+  for (int k = 0; k < 1000; ++k) {
+    const double t = values.Uniform() < 0.1 ? values.Uniform(1.0, 5.0) : values.Uniform(0.0, 0.2);
+    pool.push_back({0, k % 40, k / 40, t});
+  }
+  double pool_mean = 0.0;
+  for (const PixelRef& p : pool) pool_mean += p.target * p.target / pool.size();
+  for (PixelSampling strategy : {PixelSampling::kUniform, PixelSampling::kBalanced}) {
+    const PixelSampler sampler(pool, strategy);
+    Rng rng(7);
+    std::vector<double> estimates;
+    for (int rep = 0; rep < 400; ++rep) {
+      double sum = 0.0;
+      const auto drawn = sampler.Draw(63, rng);
+      for (const SampledPixel& s : drawn) sum += s.weight * std::pow(sampler.pixel(s.index).target, 2);
+      estimates.push_back(sum / drawn.size());
+    }
+    double mean = 0.0, var = 0.0;
+    for (double e : estimates) mean += e / estimates.size();
+    for (double e : estimates) var += (e - mean) * (e - mean) / (estimates.size() - 1);
+    EXPECT_NEAR(mean, pool_mean, 4.0 * std::sqrt(var / estimates.size()))
+        << (strategy == PixelSampling::kBalanced ? "balanced" : "uniform");
+  }
+}
+
+TEST(MedullaRange, FollowsBoundsAndFixedParameters) {
+  const FurParams<double> p = SeedTruth();
+  const MedullaRange all = ReachableMedullaRange(p, {});
+  const MedullaRange def = DefaultMedullaRange();
+  EXPECT_EQ(all.s_cn_max, def.s_cn_max);
+  EXPECT_EQ(all.g_lo, def.g_lo);
+  const MedullaRange fixed = ReachableMedullaRange(p, {kKappa, kSigmaMS, kEta, kG});
+  EXPECT_NEAR(fixed.s_cm_max, p.sigma_m_s() * p.kappa(), 1e-12);
+  EXPECT_NEAR(fixed.s_cn_max, p.sigma_m_s() * p.kappa() / std::sqrt(1.0 - 1.0 / (1.2 * 1.2)), 1e-12);
+  EXPECT_NEAR(fixed.ze_max, 1.0 / 1.2, 1e-12);
+  EXPECT_EQ(fixed.g_lo, p.g());
+  EXPECT_EQ(fixed.g_hi, p.g());
+  // Every s the BCSDF can ask for lies inside: the largest projected radius.
+  TestRng rng(59);
+  for (int k = 0; k < 1000; ++k) {
+    FurParams<double> q = testing::RandomParams(rng);
+    q[kKappa] = p.kappa();
+    q[kSigmaMS] = p.sigma_m_s();
+    q[kEta] = p.eta();
+    const double sin_i = std::sin(rng.Uniform(-1.57, 1.57));
+    const double cos_t = std::sqrt(1.0 - sin_i * sin_i / (q.eta() * q.eta()));
+    EXPECT_LE(q.sigma_m_s() / cos_t * q.kappa(), fixed.s_cn_max * (1.0 + 1e-12));
+  }
+}
+
+}  // namespace
+}  // namespace hairceres
