@@ -59,7 +59,7 @@ TEST(PixelResidual, JacobianMatchesCentralDifferences) {
     double r = 0.0, jacobian[kNumFurParams];
     double* jacobians[] = {jacobian};
     ASSERT_TRUE(cost.Evaluate(blocks, &r, jacobians));
-    EXPECT_EQ(r, residual(0, 0.0));
+    EXPECT_NEAR(r, residual(0, 0.0), 1e-12 * std::abs(r));  // Jet and double paths agree
     double scale = 0.0;
     for (int i = 0; i < kNumFurParams; ++i) {
       scale = std::max(scale, std::abs(jacobian[i]) * kFurParamBounds[i].range());
