@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # One-step set-up for a fresh Debian 12 machine: installs the missing packages,
-# builds hairceres (Release) and then either runs the default job (`run`) or
-# the test suite (`test`). .ci/run calls `scripts/quickstart.sh test`.
+# builds hairceres (Release) and then either runs the default estimation
+# (`run`) or the test suite (`test`). .ci/run calls `scripts/quickstart.sh test`.
 set -euo pipefail
 mode=${1:-run}
 case "$mode" in run|test) ;; *) echo "usage: scripts/quickstart.sh run|test" >&2; exit 2;; esac
@@ -28,9 +28,9 @@ cmake --build "$build" -j"$(nproc)"
 export HAIRCERES_CACHE_DIR="${HAIRCERES_CACHE_DIR:-$PWD/$build/cache}"
 
 if [ "$mode" = run ]; then
-  "$build/src/hairceres" --out out
+  # The default experiment: the built-in scene, its target rendered at the
+  # seed truth (cached), LM from the seed's initial values; results in out/.
+  "$build/src/hairceres" --solver lm --out out
 else
-  # The default job first: it proves the CLI and fills the medulla cache the tests share.
-  "$build/src/hairceres" --out "$build/quickstart-out"
   ctest --test-dir "$build" --output-on-failure -j2
 fi

@@ -130,7 +130,14 @@ T Gaussian(const T& x, const T& b) {
 template <typename T>
 T WrappedGaussian(const T& d, const T& b) {
   const T dw = WrapPi(d);
-  return Gaussian(dw - kTwoPi, b) + Gaussian(dw, b) + Gaussian(dw + kTwoPi, b);
+  // The image on the far side (at distance 2 pi + |dw|) is skipped when it is
+  // below e^-40 of the central term: invisible in double precision.
+  const double x = std::abs(ScalarPart(dw)), bb = ScalarPart(b);
+  const double far_gap = ((2.0 * kPi + x) * (2.0 * kPi + x) - x * x) / (2.0 * bb * bb);
+  const T near_image = ScalarPart(dw) >= 0.0 ? Gaussian(dw - kTwoPi, b) : Gaussian(dw + kTwoPi, b);
+  if (far_gap > 40.0) return Gaussian(dw, b) + near_image;
+  const T far_image = ScalarPart(dw) >= 0.0 ? Gaussian(dw + kTwoPi, b) : Gaussian(dw - kTwoPi, b);
+  return Gaussian(dw, b) + near_image + far_image;
 }
 
 // Mass of WrappedGaussian over [-pi, pi]: the normal mass within 3 pi.
