@@ -24,6 +24,7 @@
 
 #include "render/fiber_scene.h"
 #include "render/groom.h"
+#include "render/rng.h"
 
 namespace hairceres {
 namespace {
@@ -41,15 +42,6 @@ const Groom* SintelGroom() {
   return groom.get();
 }
 
-class Rng {
- public:
-  explicit Rng(uint64_t seed) : engine_(seed) {}
-  float Uniform() { return float(engine_() >> 40) * 0x1.0p-24f; }
-  float Uniform(float lo, float hi) { return lo + (hi - lo) * Uniform(); }
-
- private:
-  std::mt19937_64 engine_;
-};
 
 // Origins on a sphere around the bbox (radius = its diagonal), aimed at
 // uniform points inside the bbox: every ray crosses the groom's volume.

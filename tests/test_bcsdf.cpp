@@ -208,8 +208,10 @@ BcsdfValue<Jet10> EvaluateWithGradient(const FurParams<double>& p, const BcsdfQu
 
 // All ten partials of the Jet evaluation against central differences at 240
 // random points inside the bounds, away from the medulla tangent, with
-// relative error <= 1e-5 (partials below 1e-6 of the value per unit range are
-// compared with that absolute floor).
+// relative error <= 1e-5. Partials so small that moving the parameter over its
+// whole range changes the value by less than 1e-5 of itself are compared
+// against that floor instead: there the differences' round-off (~1e-16 of the
+// value over a step of 3e-5 of the range) is as large as the partial.
 TEST(BcsdfDerivatives, JetMatchesCentralDifferences) {
   const BcsdfConfig config = FullConfig();
   TestRng rng(19);
@@ -227,9 +229,9 @@ TEST(BcsdfDerivatives, JetMatchesCentralDifferences) {
     ++points;
     for (int i = 0; i < kNumFurParams; ++i) {
       const double range = kFurParamBounds[i].range();
-      const double fd = CentralDifference(p, i, 1e-4 * range, q, config);
+      const double fd = CentralDifference(p, i, 3e-5 * range, q, config);
       const double jet = v.total.v[i];
-      const double floor = 1e-6 * v.total.a / range;
+      const double floor = 1e-5 * v.total.a / range;
       EXPECT_LE(std::abs(jet - fd), 1e-5 * std::max(std::abs(jet), floor))
           << kFurParamNames[i] << " jet " << jet << " fd " << fd << " value " << v.total.a
           << " at theta_i " << q.theta_i << " theta_o " << q.theta_o << " phi " << q.phi

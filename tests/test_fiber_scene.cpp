@@ -13,21 +13,11 @@
 
 #include "render/fiber_scene.h"
 #include "render/groom.h"
+#include "render/rng.h"
 
 namespace hairceres {
 namespace {
 
-// Uniform floats from a fixed-seed engine (the engine's output is specified
-// by the standard, std:: distributions are not).
-class Rng {
- public:
-  explicit Rng(uint64_t seed) : engine_(seed) {}
-  double Uniform() { return double(engine_() >> 11) * 0x1.0p-53; }
-  double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
-
- private:
-  std::mt19937_64 engine_;
-};
 
 // Kolmogorov-Smirnov statistic of samples against U[-1, 1].
 double KsUniform(std::vector<double> x) {

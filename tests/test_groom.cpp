@@ -352,14 +352,14 @@ TEST(GroomProcedural, SameSeedSameBytesDifferentSeedsDiffer) {
 // ball goes through sin/cos, whose last bit may differ between libms.
 TEST(GroomProcedural, GoldenValues) {
   const Groom swatch = MakeStraightSwatch();
-  EXPECT_EQ(swatch.point(0).x(), -0x1.fdddecp-2f);
-  EXPECT_EQ(swatch.point(0).z(), 0x1.92b054p-7f);
-  EXPECT_EQ(swatch.point(255 * 8).x(), 0x1.fe541cp-2f);
+  EXPECT_EQ(swatch.point(0).x(), -0x1.fefa68p-2f);
+  EXPECT_EQ(swatch.point(0).z(), 0x1.3c2c04p-6f);
+  EXPECT_EQ(swatch.point(255 * 8).x(), 0x1.fd905cp-2f);
   EXPECT_EQ(swatch.point(0).y(), 0.0f);
   EXPECT_EQ(swatch.point(7).y(), 1.0f);
   const Groom ball = MakeFurBall();
-  EXPECT_TRUE(ball.point(0).isApprox(Eigen::Vector3f(0.0956324041f, -0.238301203f, -0.237838134f), 1e-5f));
-  EXPECT_TRUE(ball.point(15).isApprox(Eigen::Vector3f(0.15881373f, -0.307097644f, -0.347517669f), 1e-5f));
+  EXPECT_TRUE(ball.point(0).isApprox(Eigen::Vector3f(-0.098567456f, -0.0389531069f, -0.333567262f), 1e-5f));
+  EXPECT_TRUE(ball.point(15).isApprox(Eigen::Vector3f(-0.151591644f, -0.0603176206f, -0.442458153f), 1e-5f));
 }
 
 TEST(GroomProcedural, StraightSwatchShape) {

@@ -12,6 +12,7 @@
 
 #include "render/lights.h"
 #include "render/scene.h"
+#include "render/rng.h"
 
 namespace hairceres {
 namespace {
@@ -20,20 +21,6 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr int kSamples = 400000;
 
-// SplitMix64 with our own [0, 1) mapping: identical on every platform.
-class Rng {
- public:
-  explicit Rng(uint64_t seed) : state_(seed) {}
-  double Uniform() {
-    uint64_t z = (state_ += 0x9e3779b97f4a7c15ull);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return static_cast<double>((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
-  }
-
- private:
-  uint64_t state_;
-};
 
 struct Estimate {
   double mean = 0.0;

@@ -4,26 +4,17 @@
 #include <cstdint>
 #include <cstdlib>
 #include <memory>
-#include <random>
 #include <string>
 
 #include "cost/parameter_block.h"
 #include "render/fur_params.h"
 #include "render/medulla_profiles.h"
+#include "render/rng.h"
 
 namespace hairceres::testing {
 
-// Uniform doubles from a fixed-seed engine; std:: distributions differ across
-// standard libraries, the engine does not.
-class TestRng {
- public:
-  explicit TestRng(uint64_t seed) : engine_(seed) {}
-  double Uniform() { return double(engine_() >> 11) * 0x1.0p-53; }
-  double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
-
- private:
-  std::mt19937_64 engine_;
-};
+// The project's generator (render/rng.h): fixed seeds, same stream everywhere.
+using TestRng = Rng;
 
 inline std::string TestCacheDir() {
   const char* env = std::getenv("HAIRCERES_CACHE_DIR");

@@ -1,4 +1,4 @@
-// Deterministic procedural grooms. All randomness comes from SplitMix64 so
+// Deterministic procedural grooms. All randomness comes from GroomRng so
 // that a seed produces the same groom with any standard library (std::
 // distributions are implementation-defined).
 
@@ -10,32 +10,26 @@
 #include <glog/logging.h>
 
 #include "render/groom.h"
+#include "render/rng.h"
 
 namespace hairceres {
 namespace {
 
 constexpr float kPi = 3.14159265358979323846f;
 
-// SplitMix64 (Steele, Lea & Flood 2014): tiny, full-period, good enough for
-// jittering geometry.
-class SplitMix64 {
+// The project's generator, in float for geometry.
+class GroomRng {
  public:
-  explicit SplitMix64(uint64_t seed) : state_(seed) {}
-  uint64_t NextU64() {
-    uint64_t z = (state_ += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  // Uniform in [0, 1): the top 24 bits, exactly representable as float.
-  float Uniform() { return static_cast<float>(NextU64() >> 40) * 0x1.0p-24f; }
+  explicit GroomRng(uint64_t seed) : rng_(seed) {}
+  // In [0, 1): a double just below 1 must not round up to 1.0f.
+  float Uniform() { return std::min(static_cast<float>(rng_.Uniform()), 0x1.fffffep-1f); }
   float Uniform(float lo, float hi) { return lo + (hi - lo) * Uniform(); }
 
  private:
-  uint64_t state_;
+  Rng rng_;
 };
 
-Eigen::Vector3f UniformSphere(SplitMix64& rng) {
+Eigen::Vector3f UniformSphere(GroomRng& rng) {
   const float z = 1.0f - 2.0f * rng.Uniform();
   const float r = std::sqrt(std::max(0.0f, 1.0f - z * z));
   const float phi = 2.0f * kPi * rng.Uniform();
@@ -66,7 +60,7 @@ struct StrandShape {
   }
 };
 
-StrandShape RandomStrandShape(const Eigen::Vector3f& n, float length, const FurBallOptions& o, SplitMix64& rng) {
+StrandShape RandomStrandShape(const Eigen::Vector3f& n, float length, const FurBallOptions& o, GroomRng& rng) {
   StrandShape s;
   s.n = n;
   Basis(n, &s.b1, &s.b2);
@@ -83,7 +77,7 @@ Groom MakeStraightSwatch(const StraightSwatchOptions& o) {
   CHECK_GE(o.points_per_strand, 2);
   CHECK_GT(o.length, 0.0f);
   CHECK_GT(o.radius, 0.0f);
-  SplitMix64 rng(o.seed);
+  GroomRng rng(o.seed);
   Groom groom;
   groom.default_radius = o.radius;
   const float spacing = o.width / static_cast<float>(o.num_strands);
@@ -109,7 +103,7 @@ Groom MakeFurBall(const FurBallOptions& o) {
   CHECK_GT(o.radius, 0.0f);
   CHECK_GE(o.length_jitter, 0.0f);
   CHECK_LT(o.length_jitter, 1.0f);
-  SplitMix64 rng(o.seed);
+  GroomRng rng(o.seed);
 
   // Guide strands, one per clump.
   std::vector<StrandShape> guides;

@@ -44,6 +44,7 @@ class Rng {
   }
   // Uniform in the open interval (0, 1): never 0 or 1, so logs stay finite.
   double Uniform() { return (static_cast<double>(NextU64() >> 11) + 0.5) * 0x1.0p-53; }
+  double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
 
  private:
   uint64_t s_[4];
