@@ -17,12 +17,26 @@
 #include "render/medulla_walk.h"
 
 namespace hairceres {
+int g_ze_axis = std::getenv("ZE_AXIS") ? std::atoi(std::getenv("ZE_AXIS")) : 1;
+static double EnvD(const char* n, double d) { return std::getenv(n) ? std::atof(std::getenv(n)) : d; }
+double CentreStrengthRule(double s, double g) {  // EXPLORATION
+  static const double gp = EnvD("CMZ_GP", 0.75), gm = EnvD("CMZ_GM", -0.75);
+  static const double sp = EnvD("CMZ_SP", 1e9), sm = EnvD("CMZ_SM", 1e9);
+  if (g >= gp && s * (1.0 - g) <= sp) return 1.0;
+  if (g <= gm && (s * (1.0 + g) <= sm || g <= -0.85)) return -1.0;
+  return 0.0;
+}
+double FadeRule(double s, double g) {  // EXPLORATION
+  static const double tp = EnvD("CMZ_TP", 0.4), tm = EnvD("CMZ_TM", 0.4);
+  const double t0 = g > 0 ? tp : tm;
+  return t0 > 0 ? s * (1.0 - std::abs(g)) / t0 : 0.0;
+}
 namespace {
 
 constexpr char kMagic[8] = {'H', 'C', 'M', 'E', 'D', 'U', 'L', 'A'};
 // Bump when the file layout, the meaning of the tables or the simulation
 // changes (the file name hashes it with the settings and range).
-constexpr uint32_t kCacheFormatVersion = 1;
+constexpr uint32_t kCacheFormatVersion = 2;
 constexpr uint64_t kTableCN = 0;
 constexpr uint64_t kTableCM = 1;
 
@@ -67,6 +81,7 @@ struct NodeTask {
   double s, a, g;  // a = psi (CN) or z_e (CM)
   double cost;     // expected collisions per walk, 1 + 2 s_eff
   int walks;
+  double centre = 0.0;  // CM: the centre a of the exit coordinate
 };
 
 // Walks at a node of expected cost c (collisions per walk): the per-walk
@@ -76,8 +91,11 @@ int WalksForCost(const MedullaSettings& st, double cost) {
   return std::max(16, static_cast<int>(std::lround(st.walks_per_node / std::sqrt(cost))));
 }
 
-int ZBin(double z, int n_zs) {
-  int m = static_cast<int>(std::floor((z + 1.0) * (0.5 * n_zs)));
+// The bin of the exit coordinate u = (z - a) / (1 - a z) among n_zs equal bins
+// of [-1, 1].
+int UBin(double z, double a, int n_zs) {
+  const double u = (z - a) / (1.0 - a * z);
+  int m = static_cast<int>(std::floor((u + 1.0) * (0.5 * n_zs)));
   return std::min(std::max(m, 0), n_zs - 1);
 }
 
@@ -127,7 +145,7 @@ void SimulateCMNode(const MedullaSettings& st, const NodeTask& task, double* den
     const double l0 = medulla_internal::EntryChord(entry.x, entry.z_e);
     const double prob = entry.s > 0.0 ? -std::expm1(-entry.s * l0) / entry.s : l0;
     EfficientMedullaWalk(entry, &rng, [&](const MedullaVec3& d, double, double w) {
-      hist[ZBin(d.z, nz)] += prob * w;
+      hist[UBin(d.z, task.centre, nz)] += prob * w;
       total += prob * w;
     });
   }
@@ -296,8 +314,9 @@ void MedullaProfiles::AllocateTables() {
     m.lo = lo;
     m.hi = hi;
     auto f = [&](double x) {
-      return kind == AxisMap::kLog1p ? std::log1p(x)
-                                     : (kind == AxisMap::kAtanh ? std::atanh(x) : x);
+      double v, d;
+      m.Apply(x, &v, &d);
+      return v;
     };
     m.offset = f(lo);
     m.scale = n > 1 ? (n - 1) / (f(hi) - f(lo)) : 0.0;
@@ -305,12 +324,22 @@ void MedullaProfiles::AllocateTables() {
   set(MedullaAxis::kSCN, AxisMap::kLog1p, st.n_s_cn, 0.0, range_.s_cn_max);
   set(MedullaAxis::kSCM, AxisMap::kLog1p, st.n_s_cm, 0.0, range_.s_cm_max);
   set(MedullaAxis::kPsi, AxisMap::kLinear, st.n_psi, -M_PI / 2, M_PI / 2);
-  set(MedullaAxis::kZe, AxisMap::kLinear, st.n_ze, -range_.ze_max, range_.ze_max);
+  axes_[int(MedullaAxis::kZe)].linear_weight = EnvD("ZE_LAMBDA", 0.0);
+  set(MedullaAxis::kZe, g_ze_axis == 2 ? AxisMap::kAtanhLinear : (g_ze_axis ? AxisMap::kAtanh : AxisMap::kLinear), st.n_ze, -range_.ze_max,
+      range_.ze_max);
   set(MedullaAxis::kG, AxisMap::kAtanh, NumG(), range_.g_lo, range_.g_hi);
   const size_t gc = NumG() == 1 ? 1 : NumG() + 2;
   lbar_.assign(static_cast<size_t>(st.n_s_cn + 2) * (st.n_psi + 2) * gc, 0.0);
   cn_.assign(lbar_.size() * st.n_phi, 0.0);
-  cm_.assign(static_cast<size_t>(st.n_s_cm + 2) * (st.n_ze + 2) * gc * (st.n_zs + 4), 0.0);
+  cm_.assign(static_cast<size_t>(st.n_s_cm) * (st.n_ze + 2) * NumG() * (st.n_zs + 4), 0.0);
+  const std::vector<double> s_nodes = Nodes(MedullaAxis::kSCM), g_nodes = Nodes(MedullaAxis::kG);
+  cm_centre_.assign(static_cast<size_t>(st.n_s_cm) * NumG(), 0.0);
+  cm_fade_.assign(static_cast<size_t>(st.n_s_cm) * NumG(), 0.0);
+  for (int i = 0; i < st.n_s_cm; ++i)
+    for (int k = 0; k < NumG(); ++k) {
+      cm_centre_[i * NumG() + k] = CentreStrengthRule(s_nodes[i], g_nodes[k]);
+      cm_fade_[i * NumG() + k] = FadeRule(s_nodes[i], g_nodes[k]);
+    }
 }
 
 std::vector<double> MedullaProfiles::Nodes(MedullaAxis axis) const {
@@ -332,12 +361,34 @@ std::vector<double> MedullaProfiles::Nodes(MedullaAxis axis) const {
       }
       nodes[settings_.n_psi / 2] = 0.0;
       break;
-    case MedullaAxis::kZe:
-      for (int k = 0; k < settings_.n_ze; ++k) {
-        nodes.push_back(UniformNode(-range_.ze_max, range_.ze_max, settings_.n_ze, k));
+    case MedullaAxis::kZe: {
+      const int n = settings_.n_ze;
+      const double b = std::atanh(range_.ze_max);
+      for (int k = 0; k < n; ++k) {
+        if (!g_ze_axis) {
+          nodes.push_back(UniformNode(-range_.ze_max, range_.ze_max, n, k));
+        } else if (g_ze_axis == 2) {
+          const AxisMap& m = axes_[int(MedullaAxis::kZe)];
+          const double target = m.offset + k / m.scale;  // f at node k
+          double x = std::tanh(target);
+          for (int it = 0; it < 100; ++it) {  // Newton on f(x) = target, f increasing
+            double f, df;
+            m.Apply(x, &f, &df);
+            double nx = x - (f - target) / df;
+            if (nx >= 1.0) nx = 0.5 * (x + 1.0);
+            if (nx <= -1.0) nx = 0.5 * (x - 1.0);
+            if (std::abs(nx - x) < 1e-16) { x = nx; break; }
+            x = nx;
+          }
+          nodes.push_back(k == 0 ? -range_.ze_max : (k == n - 1 ? range_.ze_max : x));
+        } else {
+          nodes.push_back(k == 0 ? -range_.ze_max
+                                 : (k == n - 1 ? range_.ze_max : std::tanh(UniformNode(-b, b, n, k))));
+        }
       }
-      nodes[settings_.n_ze / 2] = 0.0;
+      nodes[n / 2] = 0.0;
       break;
+    }
     case MedullaAxis::kG: {
       const int n = NumG();
       if (n == 1) return {range_.g_lo};
@@ -355,10 +406,27 @@ std::vector<double> MedullaProfiles::Nodes(MedullaAxis axis) const {
 double MedullaProfiles::Coordinate(MedullaAxis axis, double x) const {
   const AxisMap& m = axes_[static_cast<int>(axis)];
   if (m.n == 1) return 0.0;
-  double f = x;
-  if (m.kind == AxisMap::kLog1p) f = std::log1p(x);
-  if (m.kind == AxisMap::kAtanh) f = std::atanh(x);
+  double f, df;
+  m.Apply(x, &f, &df);
   return (f - m.offset) * m.scale;
+}
+
+std::vector<MedullaProfiles::CMzBlendTerm> MedullaProfiles::CMzBlend(double s, double z_e,
+                                                                   double g) const {
+  const AxisWeights as = LocalCubicWeights(axes_[int(MedullaAxis::kSCM)], s);
+  const AxisWeights ag = LocalCubicWeights(axes_[int(MedullaAxis::kG)], g);
+  const double zm = range_.ze_max;
+  const double zec = z_e > -zm ? (z_e < zm ? z_e : zm) : -zm;
+  std::vector<CMzBlendTerm> terms;
+  for (int i = 0; i < as.count; ++i)
+    for (int k = 0; k < ag.count; ++k) {
+      CMzBlendTerm t;
+      t.weight = as.w[i] * ag.w[k];
+      double unused;
+      t.centre = NodeCentre((as.base + i) * NumG() + ag.base + k, zec, &unused);
+      terms.push_back(t);
+    }
+  return terms;
 }
 
 double MedullaProfiles::PhiControls(double s, double psi, double g, double* c) const {
@@ -391,43 +459,53 @@ double MedullaProfiles::PdfFromControls(const double* c, double sum, double phi)
   return v / (sum * (2.0 * M_PI / settings_.n_phi));
 }
 
-double MedullaProfiles::PdfPhi(double s, double psi, double g, double phi) const {
-  thread_local std::vector<double> c;
-  c.resize(settings_.n_phi);
-  const double sum = PhiControls(s, psi, g, c.data());
-  return PdfFromControls(c.data(), sum, phi);
+MedullaPhiDistribution MedullaProfiles::PhiDistribution(double s, double psi, double g) const {
+  CHECK_LE(settings_.n_phi, MedullaPhiDistribution::kMaxBins);
+  MedullaPhiDistribution d;
+  d.profiles_ = this;
+  d.sum_ = PhiControls(s, psi, g, d.c_.data());
+  return d;
 }
 
-double MedullaProfiles::SamplePhi(double s, double psi, double g, double u1, double u2,
-                                  double* pdf) const {
-  const int nb = settings_.n_phi;
+double MedullaPhiDistribution::Pdf(double phi) const {
+  return profiles_->PdfFromControls(c_.data(), sum_, phi);
+}
+
+double MedullaPhiDistribution::Sample(double u1, double u2, double* pdf) const {
+  const int nb = profiles_->settings().n_phi;
   const double dphi = 2.0 * M_PI / nb;
-  thread_local std::vector<double> c;
-  c.resize(nb);
-  const double sum = PhiControls(s, psi, g, c.data());
   double phi;
-  if (!(sum > 0.0)) {
+  if (!(sum_ > 0.0)) {
     phi = -M_PI + 2.0 * M_PI * u1;  // degenerate table: uniform
   } else {
     // Pick bin l with probability c_l / sum.
-    const double target = u1 * sum;
+    const double target = u1 * sum_;
     double acc = 0.0;
     int l = nb - 1;
     for (int k = 0; k < nb; ++k) {
-      acc += c[k];
-      if (target < acc && c[k] > 0.0) {
+      acc += c_[k];
+      if (target < acc && c_[k] > 0.0) {
         l = k;
         break;
       }
     }
-    while (c[l] <= 0.0) --l;  // only if rounding ran past the last non-zero bin
+    while (c_[l] <= 0.0) --l;  // only if rounding ran past the last non-zero bin
     const double x = SampleCardinalCubicBSpline(u2);
     phi = -M_PI + (l + 0.5 + x) * dphi;
     phi -= 2.0 * M_PI * std::floor((phi + M_PI) / (2.0 * M_PI));
     if (!(phi >= -M_PI && phi < M_PI)) phi = -M_PI;
   }
-  if (pdf != nullptr) *pdf = PdfFromControls(c.data(), sum, phi);
+  if (pdf != nullptr) *pdf = Pdf(phi);
   return phi;
+}
+
+double MedullaProfiles::PdfPhi(double s, double psi, double g, double phi) const {
+  return PhiDistribution(s, psi, g).Pdf(phi);
+}
+
+double MedullaProfiles::SamplePhi(double s, double psi, double g, double u1, double u2,
+                                  double* pdf) const {
+  return PhiDistribution(s, psi, g).Sample(u1, u2, pdf);
 }
 
 // ---------------------------------------------------------------------------
@@ -472,7 +550,9 @@ MedullaProfiles MedullaProfiles::Build(const MedullaSettings& settings,
         // x uniform: the mean chord is pi / 2 (times 1 / cos t for the entry).
         const double cost = 1.0 + 0.5 * M_PI * s_cm[i];
         tasks.push_back({static_cast<int>(kTableCM), index, s_cm[i], a, gs[k], cost,
-                         WalksForCost(st, cost)});
+                         static_cast<int>(WalksForCost(st, cost) * EnvD("CM_WALK_MULT", 1.0)), 0.0});
+        double unused;
+        tasks.back().centre = p.NodeCentre(i * ng + k, a, &unused);
       }
   std::vector<double> cn_half(static_cast<size_t>(st.n_s_cn) * half_psi * ng * st.n_phi);
   std::vector<double> lbar_half(static_cast<size_t>(st.n_s_cn) * half_psi * ng);
@@ -533,7 +613,10 @@ MedullaProfiles MedullaProfiles::Build(const MedullaSettings& settings,
   // Spline coefficients.
   p.cn_ = PrefilterAxes012(cn_nodes, {st.n_s_cn, st.n_psi, ng, nb});
   p.lbar_ = PrefilterAxes012(lbar_nodes, {st.n_s_cn, st.n_psi, ng, 1});
-  const std::vector<double> cm_inner = PrefilterAxes012(cm_nodes, {st.n_s_cm, st.n_ze, ng, nz});
+  // CMz: interpolating in z_e only (s and g are interpolated locally, node by
+  // node, each in its own exit coordinate).
+  Dims cm_dims{st.n_s_cm, st.n_ze, ng, nz};
+  const std::vector<double> cm_inner = PrefilterAxis(cm_nodes, &cm_dims, 1);
   // z_s: even reflection of the control points at +-1 (two ghosts each side).
   const size_t rows = cm_inner.size() / nz;
   CHECK_EQ(rows * (nz + 4), p.cm_.size());

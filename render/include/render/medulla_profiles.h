@@ -45,6 +45,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <array>
 #include <memory>
 #include <string>
 #include <type_traits>
@@ -105,6 +106,25 @@ MedullaRange DefaultMedullaRange();
 
 enum class MedullaAxis { kSCN, kPsi, kG, kSCM, kZe };
 
+class MedullaProfiles;
+
+// The phi_s distribution of the CN spline at one (s, psi, g), contracted once
+// so that sampling and the pdfs of both scattered lobes at a fibre vertex
+// share it (the contraction is the costly part).
+class MedullaPhiDistribution {
+ public:
+  static constexpr int kMaxBins = 128;
+  // phi in [-pi, pi) by (u1, u2) and its pdf (may be null).
+  double Sample(double u1, double u2, double* pdf) const;
+  double Pdf(double phi) const;
+
+ private:
+  friend class MedullaProfiles;
+  const MedullaProfiles* profiles_ = nullptr;
+  std::array<double, kMaxBins> c_{};  // clamped control values c_l^+
+  double sum_ = 0.0;
+};
+
 // Immutable after Build or Load; all const methods are thread-safe.
 class MedullaProfiles {
  public:
@@ -139,6 +159,18 @@ class MedullaProfiles {
               T* lbar_out) const;
   template <typename T>
   T EvalCMz(const T& s, const T& z_e, const T& g, const T& z_s) const;
+  // The CMz lookup at (s, z_e, g) as a blend of node profiles: weight W and
+  // centre a = h z_e (z_e clamped into the range) of each contributing (s, g)
+  // node, whose profile is tabulated over u = (z_s - a) / (1 - a z_s). The
+  // weights sum to 1. For tests and tools.
+  struct CMzBlendTerm {
+    double weight = 0.0, centre = 0.0;
+  };
+  std::vector<CMzBlendTerm> CMzBlend(double s, double z_e, double g) const;
+  // The centre strength h of the CMz node (s_index, g_index).
+  double CMzCentreStrength(int s_index, int g_index) const {
+    return cm_centre_.at(static_cast<size_t>(s_index) * NumG() + g_index);
+  }
   // F = 1 - exp(-2 s cos(psi)) = integral of CN over phi (g does not matter).
   template <typename T>
   T EvalFraction(const T& s, const T& psi, const T& g) const;
@@ -152,6 +184,7 @@ class MedullaProfiles {
   // pdf(phi) = sum_l c_l^+ B((phi - phi_l) / dphi) / (dphi sum c^+), which
   // equals CN / F wherever no control value was clamped.
   double PdfPhi(double s, double psi, double g, double phi) const;
+  MedullaPhiDistribution PhiDistribution(double s, double psi, double g) const;
 
   const MedullaSettings& settings() const { return settings_; }
   const MedullaRange& range() const { return range_; }
@@ -183,10 +216,33 @@ class MedullaProfiles {
   // u = (f(x) - offset) * scale with f = x, log1p(x) or atanh(x); x is clamped
   // into [lo, hi] (zero derivative outside).
   struct AxisMap {
-    enum Kind { kLinear, kLog1p, kAtanh };
+    enum Kind { kLinear, kLog1p, kAtanh, kAtanhLinear };
     Kind kind = kLinear;
     int n = 1;
     double lo = 0, hi = 0, offset = 0, scale = 0;
+    double linear_weight = 0;  // kAtanhLinear: f = atanh(x) + linear_weight * x
+    // f(x) and f'(x).
+    void Apply(double x, double* f, double* df) const {
+      switch (kind) {
+        default:
+        case kLinear:
+          *f = x;
+          *df = 1.0;
+          break;
+        case kLog1p:
+          *f = std::log1p(x);
+          *df = 1.0 / (1.0 + x);
+          break;
+        case kAtanh:
+          *f = std::atanh(x);
+          *df = 1.0 / (1.0 - x * x);
+          break;
+        case kAtanhLinear:
+          *f = std::atanh(x) + linear_weight * x;
+          *df = 1.0 / (1.0 - x * x) + linear_weight;
+          break;
+      }
+    }
   };
 
   MedullaProfiles() = default;
@@ -194,6 +250,11 @@ class MedullaProfiles {
   int NumG() const { return range_.g_lo == range_.g_hi ? 1 : settings_.n_g; }
   int StrideG() const { return NumG() == 1 ? 1 : NumG() + 2; }
   inline AxisWeights InterpolatingWeights(const AxisMap& m, double x) const;
+  // The centre a(z_e) of CMz node `node` ([s][g] index) and da/dz_e.
+  inline double NodeCentre(int node, double z_e, double* da_dze) const;
+  // Local cubic (Catmull-Rom) interpolation of node values, C1, weights on the
+  // nodes themselves (linear extrapolation at the ends folded in).
+  inline AxisWeights LocalCubicWeights(const AxisMap& m, double x) const;
   // Combined weights of three axes; rows index tables of shape
   // [.][n1][n2]. Returns the number of terms (<= 64).
   static inline int Contract3(const AxisWeights& a0, const AxisWeights& a1,
@@ -203,6 +264,7 @@ class MedullaProfiles {
   // The n_phi control values at (s, psi, g), clamped to >= 0; returns their sum.
   double PhiControls(double s, double psi, double g, double* c) const;
   double PdfFromControls(const double* c, double sum, double phi) const;
+  friend class MedullaPhiDistribution;
 
   template <typename T>
   static T Compose(double value, const double* partials, const T* const* args, int n);
@@ -216,8 +278,10 @@ class MedullaProfiles {
   // Spline coefficients, ghost points included, last index fastest:
   std::vector<double> cn_;    // [n_s_cn + 2][n_psi + 2][gc][n_phi]
   std::vector<double> lbar_;  // [n_s_cn + 2][n_psi + 2][gc]
-  std::vector<double> cm_;    // [n_s_cm + 2][n_ze + 2][gc][n_zs + 4]
-  // gc = n_g + 2, or 1 if the g axis is constant.
+  std::vector<double> cm_;    // [n_s_cm][n_ze + 2][ng][n_zs + 4]
+  // gc = n_g + 2, or 1 if the g axis is constant; ng = NumG().
+  std::vector<double> cm_centre_;  // [n_s_cm][ng]: centre strength h per node
+  std::vector<double> cm_fade_;    // [n_s_cm][ng]: fade rate kappa per node
 };
 
 // ---------------------------------------------------------------------------
@@ -253,14 +317,8 @@ MedullaProfiles::AxisWeights MedullaProfiles::InterpolatingWeights(const AxisMap
   }
   const bool inside = x >= m.lo && x <= m.hi;  // false for NaN
   const double xc = x > m.lo ? (x < m.hi ? x : m.hi) : m.lo;
-  double f = xc, df = 1.0;
-  if (m.kind == AxisMap::kLog1p) {
-    f = std::log1p(xc);
-    df = 1.0 / (1.0 + xc);
-  } else if (m.kind == AxisMap::kAtanh) {
-    f = std::atanh(xc);
-    df = 1.0 / (1.0 - xc * xc);
-  }
+  double f, df;
+  m.Apply(xc, &f, &df);
   double t;
   bool in_grid;
   aw.base = LocateCubicBSplineInterval((f - m.offset) * m.scale, m.n, &t, &in_grid);
@@ -269,6 +327,75 @@ MedullaProfiles::AxisWeights MedullaProfiles::InterpolatingWeights(const AxisMap
   const double chain = inside ? df * m.scale : 0.0;
   for (double& d : aw.dw) d *= chain;
   return aw;
+}
+
+MedullaProfiles::AxisWeights MedullaProfiles::LocalCubicWeights(const AxisMap& m,
+                                                                 double x) const {
+  AxisWeights aw;
+  if (m.n == 1) {
+    aw.count = 1;
+    return aw;
+  }
+  const bool inside = x >= m.lo && x <= m.hi;  // false for NaN
+  const double xc = x > m.lo ? (x < m.hi ? x : m.hi) : m.lo;
+  double f, df;
+  m.Apply(xc, &f, &df);
+  double t;
+  bool in_grid;
+  const int i = LocateCubicBSplineInterval((f - m.offset) * m.scale, m.n, &t, &in_grid);
+  // Catmull-Rom weights of the virtual nodes i - 1 .. i + 2 and their slopes.
+  const double t2 = t * t, t3 = t2 * t;
+  double cw[4] = {0.5 * (-t3 + 2.0 * t2 - t), 0.5 * (3.0 * t3 - 5.0 * t2 + 2.0),
+                  0.5 * (-3.0 * t3 + 4.0 * t2 + t), 0.5 * (t3 - t2)};
+  double cd[4] = {0.5 * (-3.0 * t2 + 4.0 * t - 1.0), 0.5 * (9.0 * t2 - 10.0 * t),
+                  0.5 * (-9.0 * t2 + 8.0 * t + 1.0), 0.5 * (3.0 * t2 - 2.0 * t)};
+  const int n = m.n;
+  aw.base = i > 0 ? i - 1 : 0;
+  const int last = i + 2 < n - 1 ? i + 2 : n - 1;
+  aw.count = last - aw.base + 1;
+  for (int k = 0; k < 4; ++k) aw.w[k] = aw.dw[k] = 0.0;
+  for (int k = 0; k < 4; ++k) {
+    const int node = i - 1 + k;
+    // Virtual nodes beyond the ends: -1 = 2 [0] - [1], n = 2 [n-1] - [n-2].
+    if (node < 0) {
+      aw.w[0 - aw.base] += 2.0 * cw[k];
+      aw.dw[0 - aw.base] += 2.0 * cd[k];
+      aw.w[1 - aw.base] -= cw[k];
+      aw.dw[1 - aw.base] -= cd[k];
+    } else if (node > n - 1) {
+      aw.w[n - 1 - aw.base] += 2.0 * cw[k];
+      aw.dw[n - 1 - aw.base] += 2.0 * cd[k];
+      aw.w[n - 2 - aw.base] -= cw[k];
+      aw.dw[n - 2 - aw.base] -= cd[k];
+    } else {
+      aw.w[node - aw.base] += cw[k];
+      aw.dw[node - aw.base] += cd[k];
+    }
+  }
+  const double chain = inside ? df * m.scale : 0.0;
+  for (double& d : aw.dw) d *= chain;
+  return aw;
+}
+
+double MedullaProfiles::NodeCentre(int node, double z_e, double* da_dze) const {
+  const double h = cm_centre_[node], kappa = cm_fade_[node];
+  if (h == 0.0) {
+    *da_dze = 0.0;
+    return 0.0;
+  }
+  if (kappa == 0.0) {
+    *da_dze = h;
+    return h * z_e;
+  }
+  // a = h z_e F(x), F = 1 / (1 + x^4), x = kappa / sqrt(1 - z_e^2).
+  const double c2 = 1.0 - z_e * z_e;
+  const double x = kappa / std::sqrt(c2);
+  const double x2 = x * x, x4 = x2 * x2;
+  const double f = 1.0 / (1.0 + x4);
+  const double df_dx = -4.0 * x2 * x * f * f;
+  const double dx_dze = x * z_e / c2;
+  *da_dze = h * (f + z_e * df_dx * dx_dze);
+  return h * z_e * f;
 }
 
 int MedullaProfiles::Contract3(const AxisWeights& a0, const AxisWeights& a1,
@@ -391,47 +518,75 @@ void MedullaProfiles::EvalCN(const T& s, const T& psi, const T& g, const T* phi,
 template <typename T>
 T MedullaProfiles::EvalCMz(const T& s, const T& z_e, const T& g, const T& z_s) const {
   constexpr bool kJet = IsJet<T>::value;
-  const AxisWeights as = InterpolatingWeights(axes_[int(MedullaAxis::kSCM)], ScalarPart(s));
+  const AxisWeights as = LocalCubicWeights(axes_[int(MedullaAxis::kSCM)], ScalarPart(s));
+  const AxisWeights ag = LocalCubicWeights(axes_[int(MedullaAxis::kG)], ScalarPart(g));
   const AxisWeights az = InterpolatingWeights(axes_[int(MedullaAxis::kZe)], ScalarPart(z_e));
-  const AxisWeights ag = InterpolatingWeights(axes_[int(MedullaAxis::kG)], ScalarPart(g));
-  Term terms[64];
-  const int n_terms = Contract3(as, az, ag, settings_.n_ze + 2, StrideG(), kJet, terms);
-  // z_s: bins of width dz, control point m at u = m (bin centre), two evenly
-  // reflected ghosts on each side (storage index m + 2).
-  const int nz = settings_.n_zs;
-  const double dz = 2.0 / nz;
+  // The query z_e as the centres see it (clamped like the z_e axis).
+  const double zm = range_.ze_max, zeq = ScalarPart(z_e);
+  const bool ze_in = zeq >= -zm && zeq <= zm;
+  const double zec = zeq > -zm ? (zeq < zm ? zeq : zm) : -zm;
   const double zq = ScalarPart(z_s);
   const bool inside = zq >= -1.0 && zq <= 1.0;
-  const double u = (std::min(std::max(zq, -1.0), 1.0) + 1.0) / dz - 0.5;
-  int i = static_cast<int>(std::floor(u));
-  if (i > nz - 1) i = nz - 1;
-  const double t = u - i;
-  double w[4], dw[4];
-  CubicBSplineWeights(t, w);
-  CubicBSplineDerivativeWeights(t, dw);
-  const double dscale = inside ? 1.0 / dz : 0.0;
-  const int first = i + 1;  // storage index of control point i - 1
-  double v[4] = {0, 0, 0, 0}, vs[4] = {0, 0, 0, 0}, vz[4] = {0, 0, 0, 0};
-  double vg[4] = {0, 0, 0, 0}, vq[4] = {0, 0, 0, 0};
-  for (int m = 0; m < n_terms; m += 4) {
-    for (int a = 0; a < 4; ++a) {
-      const Term& term = terms[m + a];
-      const double* row = cm_.data() + static_cast<size_t>(term.row) * (nz + 4) + first;
-      const double r0 = row[0] * w[0] + row[1] * w[1] + row[2] * w[2] + row[3] * w[3];
-      v[a] += term.w * r0;
+  const double z = zq > -1.0 ? (zq < 1.0 ? zq : 1.0) : -1.0;  // NaN -> -1
+  const int nz = settings_.n_zs;
+  const double du = 2.0 / nz;
+  const int ng = NumG();
+  const size_t row_stride = static_cast<size_t>(nz + 4);
+  const size_t ze_stride = static_cast<size_t>(ng) * row_stride;
+  double val = 0.0, d_s = 0.0, d_ze = 0.0, d_g = 0.0, d_zs = 0.0;
+  for (int i = 0; i < as.count; ++i) {
+    for (int k = 0; k < ag.count; ++k) {
+      const int node = (as.base + i) * ng + ag.base + k;
+      // This node's exit coordinate u = (z - a) / (1 - a z), a = h z_e.
+      double da_dze;
+      const double a = NodeCentre(node, zec, &da_dze);
+      const double iq = 1.0 / (1.0 - a * z);  // 1 - a z > 0: |a| < 1, |z| <= 1
+      double u = (z - a) * iq;
+      u = u > -1.0 ? (u < 1.0 ? u : 1.0) : -1.0;  // rounding
+      const double jac = (1.0 - a * a) * iq * iq;  // du/dz
+      // u bins of width du, control point m at local coordinate m (bin
+      // centre), two evenly reflected ghosts on each side (storage m + 2).
+      const double uu = (u + 1.0) / du - 0.5;
+      int b = static_cast<int>(std::floor(uu));
+      b = b < -1 ? -1 : (b > nz - 1 ? nz - 1 : b);
+      const double t = uu - b;
+      double w[4], dw[4];
+      CubicBSplineWeights(t, w);
+      CubicBSplineDerivativeWeights(t, dw);
+      const double* row = cm_.data() +
+                          (static_cast<size_t>((as.base + i) * (settings_.n_ze + 2) + az.base) * ng +
+                           ag.base + k) * row_stride + (b + 1);
+      double p = 0.0, p_ze = 0.0, p_u = 0.0;
+      for (int j = 0; j < 4; ++j, row += ze_stride) {
+        const double r0 = row[0] * w[0] + row[1] * w[1] + row[2] * w[2] + row[3] * w[3];
+        p += az.w[j] * r0;
+        if constexpr (kJet) {
+          const double r1 = row[0] * dw[0] + row[1] * dw[1] + row[2] * dw[2] + row[3] * dw[3];
+          p_ze += az.dw[j] * r0;
+          p_u += az.w[j] * r1;
+        }
+      }
+      const double wsg = as.w[i] * ag.w[k];
+      const double density = p * jac;
+      val += wsg * density;
       if constexpr (kJet) {
-        const double r1 = row[0] * dw[0] + row[1] * dw[1] + row[2] * dw[2] + row[3] * dw[3];
-        vs[a] += term.ws * r0;
-        vz[a] += term.wp * r0;
-        vg[a] += term.wg * r0;
-        vq[a] += term.w * r1;
+        // The chain rule through u(z_s; a) and the Jacobian du/dz_s.
+        p_u /= du;
+        const double iq3 = iq * iq * iq;
+        const double du_da = (z * z - 1.0) * iq * iq;
+        const double djac_da = 2.0 * (z - a) * iq3;
+        const double djac_dz = 2.0 * a * (1.0 - a * a) * iq3;
+        if (!ze_in) da_dze = 0.0;
+        d_s += as.dw[i] * ag.w[k] * density;
+        d_g += as.w[i] * ag.dw[k] * density;
+        d_ze += wsg * (p_ze * jac + (p_u * du_da * jac + p * djac_da) * da_dze);
+        if (inside) d_zs += wsg * (p_u * jac * jac + p * djac_dz);
       }
     }
   }
-  auto sum4 = [](const double* x) { return (x[0] + x[1]) + (x[2] + x[3]); };
-  const double partials[4] = {sum4(vs), sum4(vz), sum4(vg), sum4(vq) * dscale};
+  const double partials[4] = {d_s, d_ze, d_g, d_zs};
   const T* args[4] = {&s, &z_e, &g, &z_s};
-  return Compose<T>(sum4(v), partials, args, 4);
+  return Compose<T>(val, partials, args, 4);
 }
 
 }  // namespace hairceres
