@@ -24,46 +24,20 @@
 #include <cstdint>
 #include <limits>
 
+#include "render/rng.h"
+
 namespace hairceres {
 
-// xoshiro256+ (Blackman & Vigna), seeded by splitmix64. Fast, 53-bit doubles.
-class MedullaRng {
- public:
-  explicit MedullaRng(uint64_t seed) {
-    for (uint64_t& w : s_) w = SplitMix64(&seed);
-  }
-  uint64_t NextU64() {
-    const uint64_t result = s_[0] + s_[3];
-    const uint64_t t = s_[1] << 17;
-    s_[2] ^= s_[0];
-    s_[3] ^= s_[1];
-    s_[1] ^= s_[2];
-    s_[0] ^= s_[3];
-    s_[2] ^= t;
-    s_[3] = (s_[3] << 45) | (s_[3] >> 19);
-    return result;
-  }
-  // Uniform in the open interval (0, 1): never 0, so -log(u) is finite.
-  double Uniform() { return (static_cast<double>(NextU64() >> 11) + 0.5) * 0x1.0p-53; }
-
-  static uint64_t SplitMix64(uint64_t* state) {
-    uint64_t z = (*state += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    return z ^ (z >> 31);
-  }
-
- private:
-  uint64_t s_[4];
-};
+// The project's generator (xoshiro256+ seeded by splitmix64, render/rng.h).
+using MedullaRng = Rng;
 
 // Seed of one tabulation node: a hash of (seed, table id, node index), so that
 // results do not depend on the number of threads or the order of work.
 inline uint64_t MedullaNodeSeed(uint64_t seed, uint64_t table, uint64_t node) {
   uint64_t h = seed;
-  uint64_t a = MedullaRng::SplitMix64(&h) ^ (table * 0xd1342543de82ef95ULL);
-  a = MedullaRng::SplitMix64(&a) ^ (node * 0x9e3779b97f4a7c15ULL);
-  return MedullaRng::SplitMix64(&a);
+  uint64_t a = SplitMix64(&h) ^ (table * 0xd1342543de82ef95ULL);
+  a = SplitMix64(&a) ^ (node * 0x9e3779b97f4a7c15ULL);
+  return SplitMix64(&a);
 }
 
 struct MedullaVec3 {
