@@ -19,6 +19,7 @@
 
 #include "render/fur_params.h"
 #include "render/image_io.h"
+#include "test_support.h"
 
 namespace hairceres {
 namespace {
@@ -45,13 +46,7 @@ class ImageIo : public ::testing::Test {
   }
   template <typename Fn>
   static std::string ErrorOf(Fn fn) {
-    try {
-      fn();
-    } catch (const ImageError& e) {
-      return e.what();
-    }
-    ADD_FAILURE() << "no ImageError";
-    return {};
+    return testing::ErrorMessageOf<ImageError>(fn);
   }
 
   fs::path dir_;

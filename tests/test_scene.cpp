@@ -17,6 +17,7 @@
 
 #include "render/groom.h"
 #include "render/scene.h"
+#include "test_support.h"
 
 namespace hairceres {
 namespace {
@@ -351,13 +352,7 @@ class SceneFiles : public ::testing::Test {
   }
   template <typename Fn>
   static std::string ErrorOf(Fn fn) {
-    try {
-      fn();
-    } catch (const SceneError& e) {
-      return e.what();
-    }
-    ADD_FAILURE() << "no SceneError";
-    return {};
+    return testing::ErrorMessageOf<SceneError>(fn);
   }
 
   fs::path dir_;

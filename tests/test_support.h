@@ -6,6 +6,8 @@
 #include <memory>
 #include <string>
 
+#include <gtest/gtest.h>
+
 #include "cost/parameter_block.h"
 #include "render/fur_params.h"
 #include "render/medulla_profiles.h"
@@ -38,6 +40,18 @@ inline FurParams<double> RandomParams(TestRng& rng, double margin = 0.0) {
     p[i] = rng.Uniform(b.lower + margin * b.range(), b.upper - margin * b.range());
   }
   return p;
+}
+
+// The message of the E that fn() throws, or a test failure if it throws none.
+template <typename E, typename Fn>
+std::string ErrorMessageOf(Fn fn) {
+  try {
+    fn();
+  } catch (const E& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no exception of the expected type";
+  return {};
 }
 
 }  // namespace hairceres::testing
