@@ -26,16 +26,8 @@ struct CommandResult {
   std::string out, err;
 };
 
-class CliTest : public ::testing::Test {
+class CliTest : public testing::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("hairceres_cli_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
   std::string Write(const std::string& name, const std::string& text) {
     const fs::path p = dir_ / name;
     std::ofstream(p) << text;
@@ -59,8 +51,6 @@ class CliTest : public ::testing::Test {
   std::string SeedParamsFile(const std::string& name = "p.json") {
     return Write(name, FurParamsToJson(SeedTruth()).dump());
   }
-
-  fs::path dir_;
 };
 
 TEST_F(CliTest, BcsdfPrintsValueLobesAndGradient) {

@@ -26,16 +26,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class ImageIo : public ::testing::Test {
+class ImageIo : public testing::TempDirTest {
  protected:
-  void SetUp() override {
-    const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::path(::testing::TempDir()) / (std::string("hairceres_") + info->test_suite_name() + "_" +
-                                             info->name() + "_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   std::string Path(const std::string& name) const { return (dir_ / name).string(); }
   // The names in the test folder (temporary files included).
   std::vector<std::string> Listing() const {
@@ -49,7 +41,6 @@ class ImageIo : public ::testing::Test {
     return testing::ErrorMessageOf<ImageError>(fn);
   }
 
-  fs::path dir_;
 };
 
 // Deterministic awkward floats: signs, denormals, large and tiny magnitudes.

@@ -334,16 +334,8 @@ TEST(SceneParse, CommentKeysAreIgnoredEverywhere) {
 
 // --- files -----------------------------------------------------------------
 
-class SceneFiles : public ::testing::Test {
+class SceneFiles : public testing::TempDirTest {
  protected:
-  void SetUp() override {
-    const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::path(::testing::TempDir()) / (std::string("hairceres_") + info->test_suite_name() + "_" +
-                                             info->name() + "_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   std::string Write(const std::string& name, const std::string& text) {
     const fs::path p = dir_ / name;
     fs::create_directories(p.parent_path());
@@ -355,7 +347,6 @@ class SceneFiles : public ::testing::Test {
     return testing::ErrorMessageOf<SceneError>(fn);
   }
 
-  fs::path dir_;
 };
 
 TEST_F(SceneFiles, RelativePathsResolveAgainstTheSceneFolder) {
