@@ -23,6 +23,7 @@ const MedullaProfiles& BenchTables() {
   static const MedullaProfiles tables = [] {
     MedullaSettings st;
     st.walks_per_node = 64;
+    st.cm_walks_per_node = 64;
     return MedullaProfiles::Build(st, DefaultMedullaRange());
   }();
   return tables;

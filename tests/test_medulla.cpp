@@ -20,6 +20,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -28,6 +29,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -236,11 +238,16 @@ MedullaRange TestRange() {
 MedullaSettings TestSettings(uint64_t seed) {
   MedullaSettings st;
   st.walks_per_node = 8000;
+  st.cm_walks_per_node = 8000;
   st.seed = seed;
   st.n_s_cn = 8;
   st.n_psi = 13;
-  st.n_g = 5;
-  st.n_s_cm = 6;
+  // CMz interpolates in s and g locally (Catmull-Rom, error O(h^3)): with 5 g
+  // nodes its bias here (~1 %) was comparable to the comparisons' SE (mean
+  // z^2 1.6, 2 beyond 3 SE); with 8, mean z^2 1.3, max |z| 3.0 (the first
+  // representation, natural splines, had 1.27 and 2.5 with 5).
+  st.n_g = 8;
+  st.n_s_cm = 7;
   st.n_ze = 7;
   return st;
 }
@@ -256,12 +263,13 @@ const MedullaProfiles& TestTable(int which) {
   return tables.at(which);
 }
 
-// Mean over the K builds of a table functional and its standard error.
-template <typename Fn>
-MedullaEstimate OverBuilds(Fn fn) {
+// Mean over the K builds table(0..K-1) of a table functional and its
+// standard error.
+template <typename Tables, typename Fn>
+MedullaEstimate OverBuildsOf(Tables table, Fn fn) {
   double sum = 0.0, sum2 = 0.0;
   for (int b = 0; b < kBuilds; ++b) {
-    const double v = fn(TestTable(b));
+    const double v = fn(table(b));
     sum += v;
     sum2 += v * v;
   }
@@ -270,6 +278,77 @@ MedullaEstimate OverBuilds(Fn fn) {
   const double var = std::max(0.0, (sum2 - kBuilds * e.value * e.value) / (kBuilds - 1));
   e.se = std::sqrt(var / kBuilds);
   return e;
+}
+template <typename Fn>
+MedullaEstimate OverBuilds(Fn fn) {
+  return OverBuildsOf(TestTable, fn);
+}
+
+// The brief's weak case of the first CMz representation: g -> 0.95, small s,
+// |z_e| -> 0.9, where the exit z_s has a narrow forward peak at z_e. The
+// default z_e grid (range 0.99, 15 nodes), few s nodes; every node is centred
+// (h = +1). K builds as for TestTable.
+MedullaRange PeakedRange() {
+  MedullaRange r;
+  r.s_cn_max = 1.0;
+  r.s_cm_max = 1.0;
+  r.ze_max = 0.99;
+  r.g_lo = 0.8;
+  r.g_hi = 0.95;
+  return r;
+}
+
+MedullaSettings PeakedSettings(uint64_t seed) {
+  MedullaSettings st;
+  st.seed = seed;
+  st.walks_per_node = 100;  // CN: not used here
+  st.n_s_cn = 2;
+  st.n_psi = 3;
+  st.n_phi = 8;
+  st.cm_walks_per_node = 20000;
+  st.n_s_cm = 4;
+  st.n_g = 3;
+  return st;
+}
+
+const MedullaProfiles& PeakedTable(int which) {
+  static const std::vector<MedullaProfiles> tables = [] {
+    std::vector<MedullaProfiles> t;
+    for (int b = 0; b < kBuilds; ++b) {
+      t.push_back(MedullaProfiles::Build(PeakedSettings(b + 1), PeakedRange()));
+    }
+    return t;
+  }();
+  return tables.at(which);
+}
+
+// A coarse table over the whole g range whose nodes use all three exit
+// coordinates (h = -1, 0, +1), for the exactness tests (mass, symmetry, Jet);
+// few walks.
+MedullaRange WideRange() {
+  MedullaRange r;
+  r.s_cn_max = 2.0;
+  r.s_cm_max = 3.0;
+  r.ze_max = 0.99;
+  r.g_lo = -0.9;
+  r.g_hi = 0.95;
+  return r;
+}
+
+const MedullaProfiles& WideTable() {
+  static const MedullaProfiles table = [] {
+    MedullaSettings st;
+    st.walks_per_node = 100;
+    st.n_s_cn = 3;
+    st.n_psi = 5;
+    st.n_phi = 8;
+    st.cm_walks_per_node = 3000;
+    st.n_s_cm = 5;
+    st.n_g = 5;
+    st.n_ze = 9;
+    return MedullaProfiles::Build(st, WideRange());
+  }();
+  return table;
 }
 
 // Points where a function is integrated exactly by 2-point Gauss-Legendre per
@@ -315,12 +394,41 @@ double IntegratePdfPhi(const MedullaProfiles& p, double s, double psi, double g,
   return sum;
 }
 
+// Integral of CMz over [a, b]: 8-point Gauss-Legendre on the pieces between
+// the knots (u bin centres) of every node in the blend, mapped to z_s, and 32
+// equal z_s pieces. A node's profile is a cubic in its u there, times the
+// Jacobian du/dz_s: exact for u = z_s; for a Moebius u a rational function
+// whose pole (z_s = 1 / a) is far from every piece relative to its width once
+// the long pieces that the compressed far side of a centre a -> +-1 maps to
+// are split (error ~1e-14).
 double IntegrateCMz(const MedullaProfiles& p, double s, double z_e, double g, double a,
                     double b) {
-  const double dz = 2.0 / p.settings().n_zs;
+  const int nz = p.settings().n_zs;
+  const double du = 2.0 / nz;
+  std::vector<double> cuts{a, b};
+  for (const MedullaProfiles::CMzBlendTerm& term : p.CMzBlend(s, z_e, g)) {
+    for (int m = 0; m < nz; ++m) {
+      const double u = -1.0 + (m + 0.5) * du;
+      const double z = (u + term.centre) / (1.0 + term.centre * u);
+      if (z > a && z < b) cuts.push_back(z);
+    }
+  }
+  for (int k = 1; k < 32; ++k) {
+    const double z = -1.0 + k / 16.0;
+    if (z > a && z < b) cuts.push_back(z);
+  }
+  std::sort(cuts.begin(), cuts.end());
+  cuts.erase(std::unique(cuts.begin(), cuts.end()), cuts.end());
+  static const double kX[4] = {0.1834346424956498, 0.5255324099163290, 0.7966664774136267,
+                               0.9602898564975363};
+  static const double kW[4] = {0.3626837833783620, 0.3137066458778873, 0.2223810344533745,
+                               0.1012285362903763};
   double sum = 0.0;
-  for (const auto& q : GaussPoints(a, b, -1.0 + 0.5 * dz, dz)) {
-    sum += q.second * p.EvalCMz(s, z_e, g, q.first);
+  for (size_t k = 0; k + 1 < cuts.size(); ++k) {
+    const double m = 0.5 * (cuts[k] + cuts[k + 1]), h = 0.5 * (cuts[k + 1] - cuts[k]);
+    for (int q = 0; q < 4; ++q) {
+      sum += h * kW[q] * (p.EvalCMz(s, z_e, g, m - h * kX[q]) + p.EvalCMz(s, z_e, g, m + h * kX[q]));
+    }
   }
   return sum;
 }
@@ -374,17 +482,53 @@ std::vector<std::array<double, kSectors>> PhiSectorOverlaps(int n_phi) {
   return o;
 }
 
-std::vector<std::array<double, kSectors>> ZSectorOverlaps(int n_zs) {
-  const double dz = 2.0 / n_zs;
-  std::vector<std::array<double, kSectors>> o(n_zs);
-  for (int m = 0; m < n_zs; ++m)
-    for (int k = 0; k < kSectors; ++k) {
-      const double a = -1.0 + 2.0 * k / kSectors, b = a + 2.0 / kSectors;
-      const double c = -1.0 + (m + 0.5) * dz;
-      o[m][k] = BSplineMass(c, dz, a, b) + BSplineMass(-2.0 - c, dz, a, b) +
-                BSplineMass(2.0 - c, dz, a, b);
+// CMz at a query is a blend of node profiles, each a histogram over its own
+// exit coordinate u = (z_s - a) / (1 - a z_s) whose bins become B-splines
+// (reflected evenly at u = +-1). An exit z_s of a fresh walk is passed through
+// the same representation: its expected share of table mass in z_s sector k
+// is sum over the blend of weight * (mass of its u bin's B-spline in the
+// sector's u interval).
+class ZSectorModel {
+ public:
+  ZSectorModel(const MedullaProfiles& t, double s, double z_e, double g,
+               const std::array<double, kSectors + 1>& edges)
+      : blend_(t.CMzBlend(s, z_e, g)), nz_(t.settings().n_zs) {
+    const double du = 2.0 / nz_;
+    for (const MedullaProfiles::CMzBlendTerm& term : blend_) {
+      const double a = term.centre;
+      std::vector<std::array<double, kSectors>> o(nz_);
+      for (int m = 0; m < nz_; ++m)
+        for (int k = 0; k < kSectors; ++k) {
+          const double lo = (edges[k] - a) / (1.0 - a * edges[k]);
+          const double hi = (edges[k + 1] - a) / (1.0 - a * edges[k + 1]);
+          const double c = -1.0 + (m + 0.5) * du;
+          o[m][k] = BSplineMass(c, du, lo, hi) + BSplineMass(-2.0 - c, du, lo, hi) +
+                    BSplineMass(2.0 - c, du, lo, hi);
+        }
+      overlaps_.push_back(std::move(o));
     }
-  return o;
+  }
+  std::array<double, kSectors> Shares(double z) const {
+    std::array<double, kSectors> y{};
+    for (size_t t = 0; t < blend_.size(); ++t) {
+      const double a = blend_[t].centre;
+      const double u = (z - a) / (1.0 - a * z);
+      const int m = std::min(nz_ - 1, std::max(0, static_cast<int>((u + 1.0) * 0.5 * nz_)));
+      for (int k = 0; k < kSectors; ++k) y[k] += blend_[t].weight * overlaps_[t][m][k];
+    }
+    return y;
+  }
+
+ private:
+  std::vector<MedullaProfiles::CMzBlendTerm> blend_;
+  int nz_;
+  std::vector<std::vector<std::array<double, kSectors>>> overlaps_;
+};
+
+std::array<double, kSectors + 1> EqualZSectors() {
+  std::array<double, kSectors + 1> e;
+  for (int k = 0; k <= kSectors; ++k) e[k] = -1.0 + 2.0 * k / kSectors;
+  return e;
 }
 
 // Mean and standard error of per-walk values y_j (zero for walks not counted).
@@ -469,45 +613,76 @@ TEST(MedullaProfiles, CNAndLbarMatchFreshAnalogSimulation) {
   tally.Check();
 }
 
+// Sector masses of CMz at (s, z_e, g) over the K builds table(b) against
+// fresh analog walks passed through the same representation.
+template <typename Tables>
+void CompareCMzWithFreshWalks(Tables table, double s, double z_e, double g,
+                              const std::array<double, kSectors + 1>& edges, int walks,
+                              uint64_t seed, ZTally* tally) {
+  const ZSectorModel model(table(0), s, z_e, g, edges);
+  MedullaRng rng(seed);
+  MedullaEntry e;
+  e.s = s;
+  e.g = g;
+  e.z_e = z_e;
+  int scattered = 0;
+  std::array<MeanSe, kSectors> mass{};
+  for (int j = 0; j < walks; ++j) {
+    e.x = 2.0 * rng.Uniform() - 1.0;
+    const MedullaAnalogResult r = AnalogMedullaWalk(e, &rng);
+    if (!r.scattered) continue;
+    ++scattered;
+    const std::array<double, kSectors> y = model.Shares(r.exit_dir.z);
+    for (int k = 0; k < kSectors; ++k) mass[k].Add(y[k]);
+  }
+  ASSERT_GT(scattered, 1000);
+  const std::string at =
+      "s=" + std::to_string(s) + " z_e=" + std::to_string(z_e) + " g=" + std::to_string(g);
+  for (int k = 0; k < kSectors; ++k) {
+    const MedullaEstimate m_table = OverBuildsOf(table, [&](const MedullaProfiles& t) {
+      return IntegrateCMz(t, s, z_e, g, edges[k], edges[k + 1]);
+    });
+    // Conditional on scattering: the mean over the scattered walks.
+    tally->Add(m_table.value - mass[k].Mean(scattered),
+               CombinedSe(mass[k].Se(scattered), m_table.se),
+               "CMz sector [" + std::to_string(edges[k]) + ", " + std::to_string(edges[k + 1]) +
+                   "] " + at + ": table " + std::to_string(m_table.value) + " fresh " +
+                   std::to_string(mass[k].Mean(scattered)));
+  }
+}
+
 TEST(MedullaProfiles, CMzMatchesFreshAnalogSimulation) {
-  const MedullaProfiles& t1 = TestTable(0);
-  const auto overlaps = ZSectorOverlaps(t1.settings().n_zs);
   Uniforms u(78);
-  const int walks = 200000;
   ZTally tally;
   for (int q = 0; q < 8; ++q) {
     const double s = u(0.05, TestRange().s_cm_max);
     const double z_e = u(-TestRange().ze_max, TestRange().ze_max);
     const double g = u(TestRange().g_lo, TestRange().g_hi);
-    MedullaRng rng(2000 + q);
-    MedullaEntry e;
-    e.s = s;
-    e.g = g;
-    e.z_e = z_e;
-    const int nz = t1.settings().n_zs;
-    int scattered = 0;
-    std::array<MeanSe, kSectors> mass{};
-    for (int j = 0; j < walks; ++j) {
-      e.x = 2.0 * rng.Uniform() - 1.0;
-      const MedullaAnalogResult r = AnalogMedullaWalk(e, &rng);
-      if (!r.scattered) continue;
-      ++scattered;
-      const int m = std::min(nz - 1, static_cast<int>((r.exit_dir.z + 1.0) * 0.5 * nz));
-      for (int k = 0; k < kSectors; ++k) mass[k].Add(overlaps[m][k]);
+    CompareCMzWithFreshWalks(TestTable, s, z_e, g, EqualZSectors(), 200000, 2000 + q, &tally);
+  }
+  tally.Check();
+}
+
+// g = 0.95, small s, |z_e| = 0.9: the forward peak (width ~0.03 in z_s) lies
+// between z_e nodes. Over a fixed z_s grid (the first representation: uniform
+// z_e nodes, z_s bins), interpolation in z_e split it into two peaks at the
+// neighbouring nodes |z_e| = 0.85 and 0.99: this test then failed in all 16
+// sectors, e.g. [0.9, 0.935] table 0.117 vs fresh 0.203 (-42 %, 177 SE),
+// [0.7, 0.83] 0.250 vs 0.155 (+62 %). The sectors are narrow around the peak.
+// The remaining bias (~5 % of the small far-side mass [-1, 0], <~1 % near the
+// peak) is below the tolerance: over five other seed sets mean z^2 was
+// 0.5-2.1, max |z| 3.3, at most 1 beyond 3 SE.
+TEST(MedullaProfiles, CMzFollowsTheForwardPeakAtHighAnisotropy) {
+  ASSERT_EQ(MedullaProfiles::CMzCentreStrength(0.3, 0.95), 1.0);
+  ZTally tally;
+  uint64_t seed = 2100;
+  for (const double z_e : {0.9, -0.9}) {
+    std::array<double, kSectors + 1> edges = {-1.0, 0.0, 0.7, 0.83, 0.865, 0.9, 0.935, 0.97, 1.0};
+    if (z_e < 0.0) {
+      std::reverse(edges.begin(), edges.end());
+      for (double& x : edges) x = -x;
     }
-    ASSERT_GT(scattered, 1000);
-    const std::string at = "s=" + std::to_string(s) + " z_e=" + std::to_string(z_e) +
-                           " g=" + std::to_string(g);
-    for (int k = 0; k < kSectors; ++k) {
-      const double a = -1.0 + 2.0 * k / kSectors;
-      const MedullaEstimate m_table = OverBuilds([&](const MedullaProfiles& t) {
-        return IntegrateCMz(t, s, z_e, g, a, a + 2.0 / kSectors);
-      });
-      // Conditional on scattering: the mean over the scattered walks.
-      tally.Add(m_table.value - mass[k].Mean(scattered),
-                CombinedSe(mass[k].Se(scattered), m_table.se),
-                "CMz sector " + std::to_string(k) + " " + at);
-    }
+    CompareCMzWithFreshWalks(PeakedTable, 0.3, z_e, 0.95, edges, 200000, seed++, &tally);
   }
   tally.Check();
 }
@@ -529,6 +704,32 @@ TEST(MedullaProfiles, ProfilesIntegrateToTheirScatteredFraction) {
   }
 }
 
+// Every node profile has mass 1 in its own coordinate, so CMz integrates to 1
+// over z_s whatever the blend of coordinates.
+TEST(MedullaProfiles, CMzIntegratesToOneWithEveryExitCoordinate) {
+  const MedullaProfiles& t = WideTable();
+  std::set<double> strengths;
+  const std::vector<double> s_nodes = t.Nodes(MedullaAxis::kSCM), g_nodes = t.Nodes(MedullaAxis::kG);
+  for (double s : s_nodes)
+    for (double g : g_nodes) strengths.insert(MedullaProfiles::CMzCentreStrength(s, g));
+  EXPECT_EQ(strengths, (std::set<double>{-1.0, 0.0, 1.0}));
+  Uniforms u(85);
+  for (int q = 0; q < 40; ++q) {
+    // Also outside the range (clamped) and at the ends of z_e.
+    const double s = u(0.0, 1.1 * t.range().s_cm_max);
+    const double g = u(t.range().g_lo - 0.05, t.range().g_hi + 0.03);
+    const double z_e = q < 4 ? (q % 2 ? 1.0 : -1.0) * t.range().ze_max * (q < 2 ? 1.0 : 1.01)
+                             : u(-t.range().ze_max, t.range().ze_max);
+    EXPECT_NEAR(IntegrateCMz(t, s, z_e, g, -1.0, 1.0), 1.0, 1e-12)
+        << "s=" << s << " z_e=" << z_e << " g=" << g;
+  }
+  // The peaked tables too (one exit coordinate, h = +1, but |a| up to 0.99).
+  for (int q = 0; q < 10; ++q) {
+    const double z_e = u(-0.99, 0.99), s = u(0.0, 1.0), g = u(0.8, 0.95);
+    EXPECT_NEAR(IntegrateCMz(PeakedTable(0), s, z_e, g, -1.0, 1.0), 1.0, 1e-12);
+  }
+}
+
 TEST(MedullaProfiles, SymmetryInPsiAndZe) {
   const MedullaProfiles& t = TestTable(0);
   Uniforms u(80);
@@ -545,6 +746,14 @@ TEST(MedullaProfiles, SymmetryInPsiAndZe) {
     const double sc = u(0.0, t.range().s_cm_max);
     const double c1 = t.EvalCMz(sc, z_e, g, z_s), c2 = t.EvalCMz(sc, -z_e, g, -z_s);
     EXPECT_NEAR(c1, c2, 1e-12 * std::max(1.0, std::abs(c1)));
+  }
+  // With every exit coordinate (centres a = h z_e flip sign with z_e).
+  const MedullaProfiles& w = WideTable();
+  for (int q = 0; q < 100; ++q) {
+    const double s = u(0.0, w.range().s_cm_max), g = u(w.range().g_lo, w.range().g_hi);
+    const double z_e = u(-w.range().ze_max, w.range().ze_max), z_s = u(-1.0, 1.0);
+    const double c1 = w.EvalCMz(s, z_e, g, z_s), c2 = w.EvalCMz(s, -z_e, g, -z_s);
+    EXPECT_NEAR(c1, c2, 1e-12 * std::max(1.0, std::abs(c1))) << "s=" << s << " z_e=" << z_e;
   }
 }
 
@@ -621,11 +830,34 @@ TEST(MedullaProfiles, JetDerivativesMatchCentralDifferences) {
     }
     check(cmz, fd_cmz, "CMz");
   }
+  // CMz with every exit coordinate (the chain rule through u(z_s; a(z_e)) and
+  // its Jacobian), also near |z_e| = 0.99 and |z_s| -> 1.
+  const MedullaProfiles& w = WideTable();
+  const MedullaRange& wr = w.range();
+  for (int q = 0; q < 60; ++q) {
+    const double y[4] = {u(0.02, 0.98 * wr.s_cm_max), u(-0.995 * wr.ze_max, 0.995 * wr.ze_max),
+                         u(wr.g_lo + 0.01, wr.g_hi - 0.01), u(-0.995, 0.995)};
+    const Jet4 cmz = w.EvalCMz(Jet4(y[0], 0), Jet4(y[1], 1), Jet4(y[2], 2), Jet4(y[3], 3));
+    EXPECT_EQ(cmz.a, w.EvalCMz(y[0], y[1], y[2], y[3]));
+    std::array<double, 4> fd{};
+    for (int k = 0; k < 4; ++k) {
+      double yp[4], ym[4];
+      std::copy(y, y + 4, yp);
+      std::copy(y, y + 4, ym);
+      yp[k] += 1e-7;
+      ym[k] -= 1e-7;
+      fd[k] = (w.EvalCMz(yp[0], yp[1], yp[2], yp[3]) - w.EvalCMz(ym[0], ym[1], ym[2], ym[3])) / 2e-7;
+    }
+    check(cmz, fd, "CMz (all coordinates) at s=" + std::to_string(y[0]) + " z_e=" +
+                       std::to_string(y[1]) + " g=" + std::to_string(y[2]) + " z_s=" +
+                       std::to_string(y[3]));
+  }
 }
 
 TEST(MedullaProfiles, BuildDoesNotDependOnThreads) {
   MedullaSettings st = TestSettings(5);
   st.walks_per_node = 200;
+  st.cm_walks_per_node = 200;
   st.num_threads = 1;
   const MedullaProfiles a = MedullaProfiles::Build(st, TestRange());
   st.num_threads = 3;
@@ -700,6 +932,7 @@ class MedullaCache : public ::testing::Test {
     std::filesystem::remove_all(dir_);
     settings_ = TestSettings(9);
     settings_.walks_per_node = 100;
+    settings_.cm_walks_per_node = 100;
   }
   void TearDown() override { std::filesystem::remove_all(dir_); }
 

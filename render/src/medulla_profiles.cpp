@@ -17,28 +17,17 @@
 #include "render/medulla_walk.h"
 
 namespace hairceres {
-int g_ze_axis = std::getenv("ZE_AXIS") ? std::atoi(std::getenv("ZE_AXIS")) : 1;
-static double EnvD(const char* n, double d) { return std::getenv(n) ? std::atof(std::getenv(n)) : d; }
-double CentreStrengthRule(double s, double g) {  // EXPLORATION
-  static const double gp = EnvD("CMZ_GP", 0.75), gm = EnvD("CMZ_GM", -0.75);
-  static const double sp = EnvD("CMZ_SP", 1e9), sm = EnvD("CMZ_SM", 1e9);
-  if (g >= gp && s * (1.0 - g) <= sp) return 1.0;
-  if (g <= gm && (s * (1.0 + g) <= sm || g <= -0.85)) return -1.0;
-  return 0.0;
-}
-double FadeRule(double s, double g) {  // EXPLORATION
-  static const double tp = EnvD("CMZ_TP", 0.4), tm = EnvD("CMZ_TM", 0.4);
-  const double t0 = g > 0 ? tp : tm;
-  return t0 > 0 ? s * (1.0 - std::abs(g)) / t0 : 0.0;
-}
 namespace {
 
 constexpr char kMagic[8] = {'H', 'C', 'M', 'E', 'D', 'U', 'L', 'A'};
 // Bump when the file layout, the meaning of the tables or the simulation
 // changes (the file name hashes it with the settings and range).
-constexpr uint32_t kCacheFormatVersion = 2;
+constexpr uint32_t kCacheFormatVersion = 3;
 constexpr uint64_t kTableCN = 0;
 constexpr uint64_t kTableCM = 1;
+// CMz axes: s uniform in log(1 + s / kCMzSScale), z_e in atanh(z_e) + kZeLinear z_e.
+constexpr double kCMzSScale = 0.5;
+constexpr double kZeLinear = 1.5;
 
 // ---------------------------------------------------------------------------
 // Validation and grids.
@@ -47,6 +36,7 @@ bool GFixed(const MedullaRange& r) { return r.g_lo == r.g_hi; }
 
 void CheckInputs(const MedullaSettings& st, const MedullaRange& r) {
   CHECK_GT(st.walks_per_node, 0);
+  CHECK_GT(st.cm_walks_per_node, 0);
   CHECK_GE(st.n_s_cn, 2);
   CHECK_GE(st.n_s_cm, 2);
   CHECK_GE(st.n_psi, 3);
@@ -87,8 +77,8 @@ struct NodeTask {
 // Walks at a node of expected cost c (collisions per walk): the per-walk
 // variance of the normalised histograms is nearly independent of s, so
 // walks ~ 1 / sqrt(c) minimises the summed variance for a given total cost.
-int WalksForCost(const MedullaSettings& st, double cost) {
-  return std::max(16, static_cast<int>(std::lround(st.walks_per_node / std::sqrt(cost))));
+int WalksForCost(int walks_per_node, double cost) {
+  return std::max(16, static_cast<int>(std::lround(walks_per_node / std::sqrt(cost))));
 }
 
 // The bin of the exit coordinate u = (z - a) / (1 - a z) among n_zs equal bins
@@ -125,9 +115,10 @@ void SimulateCNNode(const MedullaSettings& st, const NodeTask& task, double* den
   *lbar = length_sum / total;
 }
 
-// CM node: the normalised z_s histogram (density per unit z_s, mass 1), x
-// stratified on [0, 1] (the z_s distribution is even in x), each walk weighted
-// by its probability P(x) to scatter.
+// CM node: the normalised histogram of the exit coordinate u = (z_s - a) /
+// (1 - a z_s), a = task.centre (density per unit u, mass 1), x stratified on
+// [0, 1] (the z_s distribution is even in x), each walk weighted by its
+// probability P(x) to scatter.
 void SimulateCMNode(const MedullaSettings& st, const NodeTask& task, double* density) {
   const int nz = st.n_zs;
   std::vector<double> hist(nz, 0.0);
@@ -273,8 +264,8 @@ class ByteReader {
 // The fields that define the result (not num_threads), in file order.
 void PutKey(const MedullaSettings& st, const MedullaRange& r, ByteWriter* w) {
   w->Put(kCacheFormatVersion);
-  for (int v : {st.walks_per_node, st.n_s_cn, st.n_psi, st.n_g, st.n_phi, st.n_s_cm, st.n_ze,
-                st.n_zs, st.version}) {
+  for (int v : {st.walks_per_node, st.cm_walks_per_node, st.n_s_cn, st.n_psi, st.n_g, st.n_phi,
+                st.n_s_cm, st.n_ze, st.n_zs, st.version}) {
     w->Put(static_cast<int32_t>(v));
   }
   w->Put(st.seed);
@@ -322,11 +313,11 @@ void MedullaProfiles::AllocateTables() {
     m.scale = n > 1 ? (n - 1) / (f(hi) - f(lo)) : 0.0;
   };
   set(MedullaAxis::kSCN, AxisMap::kLog1p, st.n_s_cn, 0.0, range_.s_cn_max);
+  axes_[int(MedullaAxis::kSCM)].log_scale = 1.0 / kCMzSScale;
   set(MedullaAxis::kSCM, AxisMap::kLog1p, st.n_s_cm, 0.0, range_.s_cm_max);
   set(MedullaAxis::kPsi, AxisMap::kLinear, st.n_psi, -M_PI / 2, M_PI / 2);
-  axes_[int(MedullaAxis::kZe)].linear_weight = EnvD("ZE_LAMBDA", 0.0);
-  set(MedullaAxis::kZe, g_ze_axis == 2 ? AxisMap::kAtanhLinear : (g_ze_axis ? AxisMap::kAtanh : AxisMap::kLinear), st.n_ze, -range_.ze_max,
-      range_.ze_max);
+  axes_[int(MedullaAxis::kZe)].linear_weight = kZeLinear;
+  set(MedullaAxis::kZe, AxisMap::kAtanhLinear, st.n_ze, -range_.ze_max, range_.ze_max);
   set(MedullaAxis::kG, AxisMap::kAtanh, NumG(), range_.g_lo, range_.g_hi);
   const size_t gc = NumG() == 1 ? 1 : NumG() + 2;
   lbar_.assign(static_cast<size_t>(st.n_s_cn + 2) * (st.n_psi + 2) * gc, 0.0);
@@ -334,11 +325,9 @@ void MedullaProfiles::AllocateTables() {
   cm_.assign(static_cast<size_t>(st.n_s_cm) * (st.n_ze + 2) * NumG() * (st.n_zs + 4), 0.0);
   const std::vector<double> s_nodes = Nodes(MedullaAxis::kSCM), g_nodes = Nodes(MedullaAxis::kG);
   cm_centre_.assign(static_cast<size_t>(st.n_s_cm) * NumG(), 0.0);
-  cm_fade_.assign(static_cast<size_t>(st.n_s_cm) * NumG(), 0.0);
   for (int i = 0; i < st.n_s_cm; ++i)
     for (int k = 0; k < NumG(); ++k) {
-      cm_centre_[i * NumG() + k] = CentreStrengthRule(s_nodes[i], g_nodes[k]);
-      cm_fade_[i * NumG() + k] = FadeRule(s_nodes[i], g_nodes[k]);
+      cm_centre_[i * NumG() + k] = CMzCentreStrength(s_nodes[i], g_nodes[k]);
     }
 }
 
@@ -350,8 +339,9 @@ std::vector<double> MedullaProfiles::Nodes(MedullaAxis axis) const {
       const bool cn = axis == MedullaAxis::kSCN;
       const int n = cn ? settings_.n_s_cn : settings_.n_s_cm;
       const double s_max = cn ? range_.s_cn_max : range_.s_cm_max;
+      const double ls = axes_[static_cast<int>(axis)].log_scale;
       for (int k = 0; k < n; ++k) {
-        nodes.push_back(k == n - 1 ? s_max : std::expm1(std::log1p(s_max) * k / (n - 1)));
+        nodes.push_back(k == n - 1 ? s_max : std::expm1(std::log1p(s_max * ls) * k / (n - 1)) / ls);
       }
       break;
     }
@@ -362,29 +352,21 @@ std::vector<double> MedullaProfiles::Nodes(MedullaAxis axis) const {
       nodes[settings_.n_psi / 2] = 0.0;
       break;
     case MedullaAxis::kZe: {
+      // Invert f(z) = atanh(z) + kZeLinear z (increasing) at f = f(-ze_max) + k / scale
+      // by bisection; the ends exactly, the middle node exactly 0.
+      const AxisMap& m = axes_[static_cast<int>(MedullaAxis::kZe)];
       const int n = settings_.n_ze;
-      const double b = std::atanh(range_.ze_max);
       for (int k = 0; k < n; ++k) {
-        if (!g_ze_axis) {
-          nodes.push_back(UniformNode(-range_.ze_max, range_.ze_max, n, k));
-        } else if (g_ze_axis == 2) {
-          const AxisMap& m = axes_[int(MedullaAxis::kZe)];
-          const double target = m.offset + k / m.scale;  // f at node k
-          double x = std::tanh(target);
-          for (int it = 0; it < 100; ++it) {  // Newton on f(x) = target, f increasing
-            double f, df;
-            m.Apply(x, &f, &df);
-            double nx = x - (f - target) / df;
-            if (nx >= 1.0) nx = 0.5 * (x + 1.0);
-            if (nx <= -1.0) nx = 0.5 * (x - 1.0);
-            if (std::abs(nx - x) < 1e-16) { x = nx; break; }
-            x = nx;
-          }
-          nodes.push_back(k == 0 ? -range_.ze_max : (k == n - 1 ? range_.ze_max : x));
-        } else {
-          nodes.push_back(k == 0 ? -range_.ze_max
-                                 : (k == n - 1 ? range_.ze_max : std::tanh(UniformNode(-b, b, n, k))));
+        const double target = m.offset + k / m.scale;
+        double lo = -1.0, hi = 1.0;
+        for (int it = 0; it < 200 && hi - lo > 0.0; ++it) {
+          const double mid = 0.5 * (lo + hi);
+          if (mid <= lo || mid >= hi) break;
+          double f, df;
+          m.Apply(mid, &f, &df);
+          (f < target ? lo : hi) = mid;
         }
+        nodes.push_back(k == 0 ? -range_.ze_max : (k == n - 1 ? range_.ze_max : 0.5 * (lo + hi)));
       }
       nodes[n / 2] = 0.0;
       break;
@@ -411,6 +393,14 @@ double MedullaProfiles::Coordinate(MedullaAxis axis, double x) const {
   return (f - m.offset) * m.scale;
 }
 
+double MedullaProfiles::CMzCentreStrength(double s, double g) {
+  // Measured (see the header): centring helps where the profile has a narrow
+  // peak that moves with z_e and hurts broad profiles near |z_e| -> 1.
+  if (g >= 0.75 && s * (1.0 - g) <= 0.25) return 1.0;
+  if (g <= -0.75 && (g <= -0.85 || s * (1.0 + g) <= 0.5)) return -1.0;
+  return 0.0;
+}
+
 std::vector<MedullaProfiles::CMzBlendTerm> MedullaProfiles::CMzBlend(double s, double z_e,
                                                                    double g) const {
   const AxisWeights as = LocalCubicWeights(axes_[int(MedullaAxis::kSCM)], s);
@@ -422,8 +412,7 @@ std::vector<MedullaProfiles::CMzBlendTerm> MedullaProfiles::CMzBlend(double s, d
     for (int k = 0; k < ag.count; ++k) {
       CMzBlendTerm t;
       t.weight = as.w[i] * ag.w[k];
-      double unused;
-      t.centre = NodeCentre((as.base + i) * NumG() + ag.base + k, zec, &unused);
+      t.centre = cm_centre_[(as.base + i) * NumG() + ag.base + k] * zec;
       terms.push_back(t);
     }
   return terms;
@@ -540,19 +529,19 @@ MedullaProfiles MedullaProfiles::Build(const MedullaSettings& settings,
         // Mean collisions per walk ~ 2 s cos(psi) (the chord is 2 cos(psi)).
         const double cost = 1.0 + 2.0 * s_cn[i] * std::cos(a);
         tasks.push_back({static_cast<int>(kTableCN), index, s_cn[i], a, gs[k], cost,
-                         WalksForCost(st, cost)});
+                         WalksForCost(st.walks_per_node, cost)});
       }
   for (int i = 0; i < st.n_s_cm; ++i)
     for (int j = 0; j < half_ze; ++j)
       for (int k = 0; k < ng; ++k) {
         const int index = (i * half_ze + j) * ng + k;
         const double a = ze[st.n_ze / 2 + j];
-        // x uniform: the mean chord is pi / 2 (times 1 / cos t for the entry).
-        const double cost = 1.0 + 0.5 * M_PI * s_cm[i];
+        // x uniform: the mean chord is pi / 2 times 1 / cos t for the entry;
+        // the collisions per walk grow like the chord's optical length.
+        const double cost = 1.0 + 0.5 * M_PI * s_cm[i] / std::sqrt(1.0 - a * a);
         tasks.push_back({static_cast<int>(kTableCM), index, s_cm[i], a, gs[k], cost,
-                         static_cast<int>(WalksForCost(st, cost) * EnvD("CM_WALK_MULT", 1.0)), 0.0});
-        double unused;
-        tasks.back().centre = p.NodeCentre(i * ng + k, a, &unused);
+                         WalksForCost(st.cm_walks_per_node, cost),
+                         p.cm_centre_[i * ng + k] * a});
       }
   std::vector<double> cn_half(static_cast<size_t>(st.n_s_cn) * half_psi * ng * st.n_phi);
   std::vector<double> lbar_half(static_cast<size_t>(st.n_s_cn) * half_psi * ng);

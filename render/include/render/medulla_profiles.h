@@ -1,6 +1,7 @@
 // The medulla profiles of fur-model.md, tabulated once from the random walks of
-// medulla_walk.h and represented by tensor-product uniform cubic B-splines
-// (C2 in every argument):
+// medulla_walk.h and represented by tensor-product uniform cubic splines (CN
+// and Lbar: B-splines, C2 in every argument; CMz: C2 in z_e and z_s, C1 in s
+// and g, see below):
 //
 //   CN(s, psi, g, phi_s) = F(s, psi) * p(phi_s | s, psi, g)   (entry t = 0)
 //   Lbar(s, psi, g)      mean path length of scattered walks (medulla radii)
@@ -16,26 +17,57 @@
 // tangent psi -> +-pi/2 (F -> 0 over a width ~1/(2s)) costs no resolution.
 //
 // Coordinates (node k of an n-node axis at local coordinate u = k):
-//   s:   w = log(1 + s), uniform on [0, log(1 + s_max)] (s_cn_max for CN and
-//        Lbar, s_cm_max for CMz);
+//   s:   w = log(1 + s), uniform on [0, log(1 + s_cn_max)] for CN and Lbar;
+//        w = log(1 + s / 0.5), uniform on [0, log(1 + s_cm_max / 0.5)] for CMz
+//        (denser near s = 0, where CMz changes fastest near |z_e| -> 1);
 //   psi: uniform on [-pi/2, pi/2], odd n (psi = 0 is a node);
-//   z_e: uniform on [-ze_max, ze_max], odd n;
+//   z_e: atanh(z_e) + 1.5 z_e uniform on [-ze_max, ze_max], odd n (spacing
+//        0.24 near 0, 0.02 at 0.99: the effective optical radius
+//        s / sqrt(1 - z_e^2) of the entry chord grows without bound there);
 //   g:   atanh(g) uniform on [atanh(g_lo), atanh(g_hi)]; one node if g_lo == g_hi;
 //   phi: n_phi periodic bins, centres -pi + (l + 0.5) dphi;
-//   z_s: n_zs bins on [-1, 1], centres -1 + (m + 0.5) dz.
-// s, psi, z_e, g are interpolated (natural end conditions); phi and z_s are
+//   u:   (CMz) n_zs bins on [-1, 1], centres -1 + (m + 0.5) du, of the exit
+//        coordinate u = (z_s - a) / (1 - a z_s) of each node (below).
+// CN, Lbar: s, psi, g are interpolated (natural end conditions); phi is
 // quasi-interpolated: the control points are the histogram densities, so the
-// spline preserves mass exactly and is >= 0 at the nodes of the other axes
-// (z_s: control points reflected evenly at +-1). Between nodes the
-// interpolating axes may overshoot: a CN or CMz value may then be slightly
-// negative and is returned as is (the caller clamps). Queries are clamped into
+// spline preserves mass exactly and is >= 0 at the nodes of the other axes.
+//
+// CMz. A narrow peak of z_s that moves with z_e (forward, z_s ~ z_e, for
+// g -> 1 and small s; backward, z_s ~ -z_e, for g -> -1) cannot be
+// interpolated in z_e over a fixed z_s grid: between nodes the peak doubles.
+// Each (s, g) node is therefore tabulated over its own exit coordinate
+//   u = (z_s - a) / (1 - a z_s),  a = h z_e,  h in {-1, 0, +1},
+// a Moebius map of [-1, 1] onto itself that sends the peak z_s = h z_e to
+// u = 0 (h = 0: u = z_s, no peak to follow). h is set per node from its
+// (s, g) (CMzCentreStrength): +1 if g >= 0.75 and s (1 - g) <= 0.25 (the
+// forward peak of single small-angle scattering survives while the transport
+// optical radius is small), -1 if g <= -0.75 and (g <= -0.85 or
+// s (1 + g) <= 0.5) (the peak of photons backscattered at their first
+// collision persists at any s when g -> -1), else 0. The Moebius map
+// compresses the far side of [-1, 1] when |a| -> 1, which costs accuracy for
+// broad profiles: hence the choice per node, by measurement. A node's profile
+// P(u; z_e) is a cubic B-spline in (z_e, u): interpolating in z_e, quasi-
+// interpolating in u (control points = the histogram densities per unit u,
+// reflected evenly at u = +-1), and CMz of the node is P(u(z_s)) du/dz_s with
+// the Jacobian du/dz_s = (1 - a^2) / (1 - a z_s)^2 applied analytically. The
+// nodes are combined in s and g by local cubic (Catmull-Rom) interpolation of
+// these densities (C1; quadratic extrapolation at the ends), so that each node
+// keeps its own coordinate (a B-spline prefilter would mix coordinates).
+// Mass: every node profile integrates to exactly 1 over u in [-1, 1] (the
+// reflection is exact for the quasi-interpolant and the z_e weights sum to 1),
+// hence over z_s in [-1, 1] (u is a bijection), and the s and g weights sum to
+// 1: integral CMz dz_s = 1 at every (s, z_e, g).
+//
+// Between nodes the interpolating axes may overshoot: a CN or CMz value may
+// then be slightly negative and is returned as is (the caller clamps). Queries are clamped into
 // the range (zero derivative outside); only F, being exact, is not clamped in
 // s. T is double or ceres::Jet<double, N>: the lookups contract doubles and
 // assemble the Jet by the chain rule from the basis weights' derivatives (no
 // allocation; the (s, psi, g) weights are shared by all azimuths and Lbar).
 // Note the quasi-interpolation smooths:
 // the phi profile is the histogram convolved with a cubic B-spline, an extra
-// spread of sd = dphi / sqrt(3) (0.057 rad for 64 bins).
+// spread of sd = dphi / sqrt(3) (0.057 rad for 64 bins); CMz likewise in u
+// (du = 1/16, i.e. dz_s = du (1 - z_e^2) near the peak of a centred node).
 //
 // Symmetries built in exactly: CN(s, -psi, g, phi) = CN(s, psi, g, -phi) and
 // CMz(s, -z_e, g, z_s) = CMz(s, z_e, g, -z_s) (only psi >= 0, z_e >= 0 are
@@ -58,24 +90,31 @@
 namespace hairceres {
 
 // The defaults were chosen by measurement (Release build, this project's
-// 2-core machine). The default range builds in ~16 CPU s (~9 s wall on two idle
-// cores), 2120 simulated nodes, 13 M walks, a 2.65 MB cache file. Table noise
+// 2-core machine). The default range builds in ~13 s wall on two cores
+// (CN ~7 s, CMz ~6 s), 2280 simulated nodes, 30 M walks, a 2.6 MB cache file.
+// Table noise
 // dominates the error budget (relative sd per phi bin after the B-spline
 // smoothing, measured from repeated node simulations): 2-5 % for s <~ 4,
 // 6-14 % at s = 15-142; Lbar ~1 % at small s but up to ~30 % at s = 142 (the
 // path length is heavy-tailed there); sector masses are much better.
 // Interpolation errors, measured at midpoints
 // between nodes against 2 x 120k-walk references:
-//   s (w = log(1 + s)): below the noise already at n_s = 12 (CN), 10 (CMz);
+//   s (w = log(1 + s)): below the noise already at n_s = 12 (CN);
 //   g (atanh): 3-8 % at n_g = 6, 1-4 % at 8, so 10 (~1 %);
 //   psi: <= 2-5 % at n_psi = 21 except within ~0.25 rad of the tangent when
 //     s >~ 15 and g -> 0.95 (12-25 % at s = 57): a uniform psi grid cannot
 //     follow the width ~1 / (s (1 - g)) there;
-//   z_e: ~1-3 % at n_ze = 15 for g <~ 0.7 and |z_e| <~ 0.8; for g -> 0.95 at
-//     small s the forward peak of z_s (narrower than a bin) moves with z_e and
-//     interpolation in z_e fails (30-50 % at s = 0, 12 % at s = 1.8), and near
-//     |z_e| -> 1 (17-21 % at z_e = 0.92): remapping z_s relative to z_e would
-//     fix both (not done: the representation is fixed by the design).
+//   CMz: max |CMz - reference| / max reference over |z_s| <= 0.99, the
+//     reference passed through the same representation, at 693 points
+//     (s in {0, 0.1, 0.3, 0.7, 1.8, 5, 12}, g in [-0.9, 0.95], |z_e| in
+//     [0.07, 0.985], mostly between nodes): <= 6.5 % for |z_e| <= 0.8 and
+//     <= 14 % above, except g ~ -0.85 at s >= 5, |z_e| > 0.8 (19 %). With
+//     fixed z_s bins and a uniform z_e grid (the first representation) it was
+//     35-48 % for g = 0.95 at s <= 0.7 (18 % at s = 1.8), 26-37 % for
+//     g = -0.9 and 59-68 % for g >= 0.85, |z_e| > 0.8 (see MODEL.md). Table
+//     noise is a large part of what remains, hence cm_walks_per_node =
+//     4 walks_per_node (CMz nodes cost 1 + (pi / 2) s / sqrt(1 - z_e^2)
+//     collisions per walk, the entry chord's optical length).
 struct MedullaSettings {
   // Expected-value walks at a node with s = 0; a node expecting c collisions
   // per walk (c = 1 + 2 s cos(psi) for CN) gets walks_per_node / sqrt(c).
@@ -85,9 +124,11 @@ struct MedullaSettings {
   int n_psi = 21;             // odd
   int n_g = 10;               // shared by CN and CMz; ignored (1) if g_lo == g_hi
   int n_phi = 64;             // phi bins, even
-  int n_s_cm = 10;            // CMz: s nodes
+  int n_s_cm = 12;            // CMz: s nodes
+  // CMz: walks at a node with s = 0 (scaled by 1 / sqrt(cost) like CN).
+  int cm_walks_per_node = 56000;
   int n_ze = 15;              // odd
-  int n_zs = 32;              // z_s bins, even
+  int n_zs = 32;              // CMz exit-coordinate (u) bins, even
   int version = 1;            // bump to invalidate caches
   int num_threads = 0;        // 0: hardware_concurrency. Not part of the result.
 };
@@ -159,18 +200,18 @@ class MedullaProfiles {
               T* lbar_out) const;
   template <typename T>
   T EvalCMz(const T& s, const T& z_e, const T& g, const T& z_s) const;
-  // The CMz lookup at (s, z_e, g) as a blend of node profiles: weight W and
-  // centre a = h z_e (z_e clamped into the range) of each contributing (s, g)
-  // node, whose profile is tabulated over u = (z_s - a) / (1 - a z_s). The
-  // weights sum to 1. For tests and tools.
+  // CMz at (s, z_e, g) is sum_k weight_k P_k(u_k(z_s)) du_k/dz_s: the
+  // contributing (s, g) nodes with their weights (summing to 1) and centres
+  // a_k = h_k z_e (z_e clamped into the range), u_k = (z_s - a_k) / (1 - a_k z_s).
+  // For tests and tools (e.g. to pass a fresh simulation through the same
+  // representation).
   struct CMzBlendTerm {
     double weight = 0.0, centre = 0.0;
   };
   std::vector<CMzBlendTerm> CMzBlend(double s, double z_e, double g) const;
-  // The centre strength h of the CMz node (s_index, g_index).
-  double CMzCentreStrength(int s_index, int g_index) const {
-    return cm_centre_.at(static_cast<size_t>(s_index) * NumG() + g_index);
-  }
+  // The centre strength h in {-1, 0, 1} of the CMz node at (s, g) (the
+  // rule in the file comment; s, g need not be nodes).
+  static double CMzCentreStrength(double s, double g);
   // F = 1 - exp(-2 s cos(psi)) = integral of CN over phi (g does not matter).
   template <typename T>
   T EvalFraction(const T& s, const T& psi, const T& g) const;
@@ -200,8 +241,9 @@ class MedullaProfiles {
   // The four (or, for a one-node g axis, one) weights of one axis at a query,
   // and their derivatives with respect to the query variable.
   struct AxisWeights {
-    int base = 0;   // coefficient index of the first weight (ghost-first storage)
-    int count = 4;  // 4, or 1 for a constant axis
+    int base = 0;   // index of the first weight: a coefficient (ghost-first
+                    // storage) for InterpolatingWeights, a node for LocalCubicWeights
+    int count = 4;  // 4 (LocalCubicWeights: 2-4), or 1 for a constant axis
     double w[4] = {1, 0, 0, 0};
     double dw[4] = {0, 0, 0, 0};
   };
@@ -213,14 +255,16 @@ class MedullaProfiles {
   };
 
   // The map from a query variable x to the local coordinate u of its axis:
-  // u = (f(x) - offset) * scale with f = x, log1p(x) or atanh(x); x is clamped
-  // into [lo, hi] (zero derivative outside).
+  // u = (f(x) - offset) * scale with f = x, log1p(log_scale x), atanh(x) or
+  // atanh(x) + linear_weight x; x is clamped into [lo, hi] (zero derivative
+  // outside).
   struct AxisMap {
     enum Kind { kLinear, kLog1p, kAtanh, kAtanhLinear };
     Kind kind = kLinear;
     int n = 1;
     double lo = 0, hi = 0, offset = 0, scale = 0;
     double linear_weight = 0;  // kAtanhLinear: f = atanh(x) + linear_weight * x
+    double log_scale = 1;      // kLog1p: f = log1p(log_scale * x)
     // f(x) and f'(x).
     void Apply(double x, double* f, double* df) const {
       switch (kind) {
@@ -230,8 +274,8 @@ class MedullaProfiles {
           *df = 1.0;
           break;
         case kLog1p:
-          *f = std::log1p(x);
-          *df = 1.0 / (1.0 + x);
+          *f = std::log1p(x * log_scale);
+          *df = log_scale / (1.0 + x * log_scale);
           break;
         case kAtanh:
           *f = std::atanh(x);
@@ -250,10 +294,8 @@ class MedullaProfiles {
   int NumG() const { return range_.g_lo == range_.g_hi ? 1 : settings_.n_g; }
   int StrideG() const { return NumG() == 1 ? 1 : NumG() + 2; }
   inline AxisWeights InterpolatingWeights(const AxisMap& m, double x) const;
-  // The centre a(z_e) of CMz node `node` ([s][g] index) and da/dz_e.
-  inline double NodeCentre(int node, double z_e, double* da_dze) const;
   // Local cubic (Catmull-Rom) interpolation of node values, C1, weights on the
-  // nodes themselves (linear extrapolation at the ends folded in).
+  // nodes themselves (quadratic extrapolation at the ends folded in).
   inline AxisWeights LocalCubicWeights(const AxisMap& m, double x) const;
   // Combined weights of three axes; rows index tables of shape
   // [.][n1][n2]. Returns the number of terms (<= 64).
@@ -281,7 +323,6 @@ class MedullaProfiles {
   std::vector<double> cm_;    // [n_s_cm][n_ze + 2][ng][n_zs + 4]
   // gc = n_g + 2, or 1 if the g axis is constant; ng = NumG().
   std::vector<double> cm_centre_;  // [n_s_cm][ng]: centre strength h per node
-  std::vector<double> cm_fade_;    // [n_s_cm][ng]: fade rate kappa per node
 };
 
 // ---------------------------------------------------------------------------
@@ -354,19 +395,20 @@ MedullaProfiles::AxisWeights MedullaProfiles::LocalCubicWeights(const AxisMap& m
   const int last = i + 2 < n - 1 ? i + 2 : n - 1;
   aw.count = last - aw.base + 1;
   for (int k = 0; k < 4; ++k) aw.w[k] = aw.dw[k] = 0.0;
+  // Virtual nodes beyond the ends by quadratic extrapolation (n >= 3):
+  // [-1] = 3 [0] - 3 [1] + [2], [n] = 3 [n-1] - 3 [n-2] + [n-3], so that the
+  // end intervals are exact for quadratics like the inner ones; linear
+  // ([-1] = 2 [0] - [1]) for n = 2.
+  static constexpr double kQuad[3] = {3.0, -3.0, 1.0}, kLin[3] = {2.0, -1.0, 0.0};
+  const double* ext = n >= 3 ? kQuad : kLin;
   for (int k = 0; k < 4; ++k) {
     const int node = i - 1 + k;
-    // Virtual nodes beyond the ends: -1 = 2 [0] - [1], n = 2 [n-1] - [n-2].
-    if (node < 0) {
-      aw.w[0 - aw.base] += 2.0 * cw[k];
-      aw.dw[0 - aw.base] += 2.0 * cd[k];
-      aw.w[1 - aw.base] -= cw[k];
-      aw.dw[1 - aw.base] -= cd[k];
-    } else if (node > n - 1) {
-      aw.w[n - 1 - aw.base] += 2.0 * cw[k];
-      aw.dw[n - 1 - aw.base] += 2.0 * cd[k];
-      aw.w[n - 2 - aw.base] -= cw[k];
-      aw.dw[n - 2 - aw.base] -= cd[k];
+    if (node < 0 || node > n - 1) {
+      const int end = node < 0 ? 0 : n - 1, step = node < 0 ? 1 : -1;
+      for (int e = 0; e < (n >= 3 ? 3 : 2); ++e) {
+        aw.w[end + e * step - aw.base] += ext[e] * cw[k];
+        aw.dw[end + e * step - aw.base] += ext[e] * cd[k];
+      }
     } else {
       aw.w[node - aw.base] += cw[k];
       aw.dw[node - aw.base] += cd[k];
@@ -375,27 +417,6 @@ MedullaProfiles::AxisWeights MedullaProfiles::LocalCubicWeights(const AxisMap& m
   const double chain = inside ? df * m.scale : 0.0;
   for (double& d : aw.dw) d *= chain;
   return aw;
-}
-
-double MedullaProfiles::NodeCentre(int node, double z_e, double* da_dze) const {
-  const double h = cm_centre_[node], kappa = cm_fade_[node];
-  if (h == 0.0) {
-    *da_dze = 0.0;
-    return 0.0;
-  }
-  if (kappa == 0.0) {
-    *da_dze = h;
-    return h * z_e;
-  }
-  // a = h z_e F(x), F = 1 / (1 + x^4), x = kappa / sqrt(1 - z_e^2).
-  const double c2 = 1.0 - z_e * z_e;
-  const double x = kappa / std::sqrt(c2);
-  const double x2 = x * x, x4 = x2 * x2;
-  const double f = 1.0 / (1.0 + x4);
-  const double df_dx = -4.0 * x2 * x * f * f;
-  const double dx_dze = x * z_e / c2;
-  *da_dze = h * (f + z_e * df_dx * dx_dze);
-  return h * z_e * f;
 }
 
 int MedullaProfiles::Contract3(const AxisWeights& a0, const AxisWeights& a1,
@@ -521,15 +542,50 @@ T MedullaProfiles::EvalCMz(const T& s, const T& z_e, const T& g, const T& z_s) c
   const AxisWeights as = LocalCubicWeights(axes_[int(MedullaAxis::kSCM)], ScalarPart(s));
   const AxisWeights ag = LocalCubicWeights(axes_[int(MedullaAxis::kG)], ScalarPart(g));
   const AxisWeights az = InterpolatingWeights(axes_[int(MedullaAxis::kZe)], ScalarPart(z_e));
-  // The query z_e as the centres see it (clamped like the z_e axis).
+  // z_e as the centres see it (clamped like the z_e axis), z_s clamped to
+  // [-1, 1]; zero derivatives outside.
   const double zm = range_.ze_max, zeq = ScalarPart(z_e);
-  const bool ze_in = zeq >= -zm && zeq <= zm;
+  const bool ze_in = zeq >= -zm && zeq <= zm;  // false for NaN
   const double zec = zeq > -zm ? (zeq < zm ? zeq : zm) : -zm;
   const double zq = ScalarPart(z_s);
   const bool inside = zq >= -1.0 && zq <= 1.0;
-  const double z = zq > -1.0 ? (zq < 1.0 ? zq : 1.0) : -1.0;  // NaN -> -1
+  const double z = zq > -1.0 ? (zq < 1.0 ? zq : 1.0) : -1.0;
   const int nz = settings_.n_zs;
   const double du = 2.0 / nz;
+
+  // The exit coordinate u = (z - a) / (1 - a z), a = h z_e, for each centre
+  // strength h in {-1, 0, 1} that occurs (at most three of the <= 16 nodes
+  // differ): the u basis weights, the Jacobian du/dz and the chain-rule
+  // factors.
+  struct ExitMap {
+    bool done = false;
+    int first = 0;  // storage index of the first of the 4 control points
+    double w[4], dw[4];
+    double a = 0, jac = 1, iq = 1;
+  };
+  ExitMap maps[3];
+  auto exit_map = [&](double h) -> const ExitMap& {
+    ExitMap& em = maps[h < 0.0 ? 0 : (h > 0.0 ? 2 : 1)];
+    if (!em.done) {
+      em.done = true;
+      em.a = h * zec;
+      em.iq = 1.0 / (1.0 - em.a * z);  // 1 - a z > 0: |a| < 1, |z| <= 1
+      double u = (z - em.a) * em.iq;
+      u = u > -1.0 ? (u < 1.0 ? u : 1.0) : -1.0;  // rounding
+      em.jac = (1.0 - em.a * em.a) * em.iq * em.iq;
+      // u bins of width du, control point m at local coordinate m (bin
+      // centre), two evenly reflected ghosts on each side (storage m + 2).
+      const double uu = (u + 1.0) / du - 0.5;
+      int b = static_cast<int>(std::floor(uu));
+      b = b < -1 ? -1 : (b > nz - 1 ? nz - 1 : b);
+      const double t = uu - b;
+      CubicBSplineWeights(t, em.w);
+      CubicBSplineDerivativeWeights(t, em.dw);
+      em.first = b + 1;
+    }
+    return em;
+  };
+
   const int ng = NumG();
   const size_t row_stride = static_cast<size_t>(nz + 4);
   const size_t ze_stride = static_cast<size_t>(ng) * row_stride;
@@ -537,50 +593,39 @@ T MedullaProfiles::EvalCMz(const T& s, const T& z_e, const T& g, const T& z_s) c
   for (int i = 0; i < as.count; ++i) {
     for (int k = 0; k < ag.count; ++k) {
       const int node = (as.base + i) * ng + ag.base + k;
-      // This node's exit coordinate u = (z - a) / (1 - a z), a = h z_e.
-      double da_dze;
-      const double a = NodeCentre(node, zec, &da_dze);
-      const double iq = 1.0 / (1.0 - a * z);  // 1 - a z > 0: |a| < 1, |z| <= 1
-      double u = (z - a) * iq;
-      u = u > -1.0 ? (u < 1.0 ? u : 1.0) : -1.0;  // rounding
-      const double jac = (1.0 - a * a) * iq * iq;  // du/dz
-      // u bins of width du, control point m at local coordinate m (bin
-      // centre), two evenly reflected ghosts on each side (storage m + 2).
-      const double uu = (u + 1.0) / du - 0.5;
-      int b = static_cast<int>(std::floor(uu));
-      b = b < -1 ? -1 : (b > nz - 1 ? nz - 1 : b);
-      const double t = uu - b;
-      double w[4], dw[4];
-      CubicBSplineWeights(t, w);
-      CubicBSplineDerivativeWeights(t, dw);
-      const double* row = cm_.data() +
-                          (static_cast<size_t>((as.base + i) * (settings_.n_ze + 2) + az.base) * ng +
-                           ag.base + k) * row_stride + (b + 1);
+      const double h = cm_centre_[node];
+      const ExitMap& em = exit_map(h);
+      const double* row =
+          cm_.data() +
+          (static_cast<size_t>((as.base + i) * (settings_.n_ze + 2) + az.base) * ng + ag.base + k) *
+              row_stride +
+          em.first;
       double p = 0.0, p_ze = 0.0, p_u = 0.0;
       for (int j = 0; j < 4; ++j, row += ze_stride) {
-        const double r0 = row[0] * w[0] + row[1] * w[1] + row[2] * w[2] + row[3] * w[3];
+        const double r0 = row[0] * em.w[0] + row[1] * em.w[1] + row[2] * em.w[2] + row[3] * em.w[3];
         p += az.w[j] * r0;
         if constexpr (kJet) {
-          const double r1 = row[0] * dw[0] + row[1] * dw[1] + row[2] * dw[2] + row[3] * dw[3];
+          const double r1 =
+              row[0] * em.dw[0] + row[1] * em.dw[1] + row[2] * em.dw[2] + row[3] * em.dw[3];
           p_ze += az.dw[j] * r0;
           p_u += az.w[j] * r1;
         }
       }
       const double wsg = as.w[i] * ag.w[k];
-      const double density = p * jac;
+      const double density = p * em.jac;
       val += wsg * density;
       if constexpr (kJet) {
-        // The chain rule through u(z_s; a) and the Jacobian du/dz_s.
+        // The chain rule through u(z_s; a(z_e)) and the Jacobian du/dz_s.
         p_u /= du;
-        const double iq3 = iq * iq * iq;
+        const double a = em.a, iq = em.iq, iq3 = iq * iq * iq;
         const double du_da = (z * z - 1.0) * iq * iq;
         const double djac_da = 2.0 * (z - a) * iq3;
         const double djac_dz = 2.0 * a * (1.0 - a * a) * iq3;
-        if (!ze_in) da_dze = 0.0;
+        const double da_dze = ze_in ? h : 0.0;
         d_s += as.dw[i] * ag.w[k] * density;
         d_g += as.w[i] * ag.dw[k] * density;
-        d_ze += wsg * (p_ze * jac + (p_u * du_da * jac + p * djac_da) * da_dze);
-        if (inside) d_zs += wsg * (p_u * jac * jac + p * djac_dz);
+        d_ze += wsg * (p_ze * em.jac + (p_u * du_da * em.jac + p * djac_da) * da_dze);
+        if (inside) d_zs += wsg * (p_u * em.jac * em.jac + p * djac_dz);
       }
     }
   }
