@@ -90,7 +90,18 @@ std::vector<PixelRef> CoveredPixels(const Experiment& e) {
                         .has_value();
         }
         if (covered) {
-          pool.push_back({int(v), x, y, double(e.targets[v].at(x, y, 0))});
+          const Image& t = e.targets[v];
+          double sum = 0.0;
+          int n = 0;
+          for (int dy = -1; dy <= 1; ++dy) {
+            for (int dx = -1; dx <= 1; ++dx) {
+              const int xx = x + dx, yy = y + dy;
+              if (xx < 0 || yy < 0 || xx >= cam.width || yy >= cam.height) continue;
+              sum += t.at(xx, yy, 0);
+              ++n;
+            }
+          }
+          pool.push_back({int(v), x, y, double(t.at(x, y, 0)), sum / n});
         }
       }
     }
@@ -255,11 +266,46 @@ void PrintProgress(const char* solver, int iteration, double loss, double second
   std::fprintf(stderr, "%s iteration %4d  loss %.4e  %7.1f s\n", solver, iteration, loss, seconds);
 }
 
+// The stopping rule: the iterates scatter around the solution with the
+// subsets' noise, so LM stops when the means of the last two windows of
+// `window` iterates agree to `tolerance` of every free parameter's range.
+bool TailHasSettled(const std::vector<FurParams<double>>& iterates, const std::vector<int>& fixed,
+                    int window, double tolerance) {
+  const int n = int(iterates.size());
+  if (window <= 0 || n < 2 * window) return false;
+  for (int i = 0; i < kNumFurParams; ++i) {
+    if (std::binary_search(fixed.begin(), fixed.end(), i)) continue;
+    double recent = 0.0, before = 0.0;
+    for (int j = 0; j < window; ++j) {
+      recent += iterates[n - 1 - j][i];
+      before += iterates[n - 1 - window - j][i];
+    }
+    if (std::abs(recent - before) / window > tolerance * kFurParamBounds[i].range()) return false;
+  }
+  return true;
+}
+
 // Levenberg-Marquardt on stochastic pixel subsets: each outer iteration draws
 // a subset, traces its paths once at the current estimate and lets Ceres' LM
 // (with the bounds) minimise the replayed residuals; the estimate is the mean
 // of the last third of the outer iterates, which averages out the subsets'
 // noise.
+//
+// Decorrelation. Fitting replayed paths to the target also fits their noise:
+// E[(t - I_A(x))^2] = (t - I(x))^2 + Var I_A(x), and Var depends on x, so the
+// minimiser drifts toward parameters that render with less noise. Each pixel
+// therefore gets two independent path sets traced at the current estimate
+// x_k: `lm_spp` value paths V, which only give the pixel's value I_V(x_k), and
+// `lm_deriv_spp` variation paths A, which are replayed by LM:
+//
+//   r(x) = t - I_V(x_k) - (I_A(x) - I_A(x_k)),
+//
+// that is PixelResidual on A with the target shifted by I_A(x_k) - I_V(x_k).
+// Its gradient at x_k, -(t - I_V) dI_A, is unbiased, so the truth is a fixed
+// point of the outer iteration; the noise Var(I_A(x) - I_A(x_k)) that remains
+// vanishes at x_k and only acts as a trust region. Value paths are never
+// replayed, so they are cheap: many of them make the residual precise, few
+// variation paths keep LM's replays fast.
 SolveResult SolveLm(const EstimateOptions& o, const Experiment& e) {
   SolveResult result;
   const auto start = Clock::now();
@@ -275,17 +321,30 @@ SolveResult SolveLm(const EstimateOptions& o, const Experiment& e) {
     const std::vector<SampledPixel> drawn = sampler.Draw(o.lm_pixels, rng);
     std::vector<PixelRef> pixels;
     for (const SampledPixel& s : drawn) pixels.push_back(sampler.pixel(s.index));
-    const auto records = TracePixels(e, pixels, x, o.lm_spp, HashSeed(o.seed, {0x12, uint64_t(k)}));
+    const auto trace_start = Clock::now();
+    const auto value_paths = TracePixels(e, pixels, x, o.lm_spp, HashSeed(o.seed, {0x12, uint64_t(k)}));
+    const auto variation_paths =
+        TracePixels(e, pixels, x, o.lm_deriv_spp, HashSeed(o.seed, {0x13, uint64_t(k)}));
+    const double trace_seconds = SecondsSince(trace_start);
 
     ceres::Problem::Options problem_options;
     ceres::Problem problem(problem_options);
     FurParams<double> y = x;
+    // The subset's relative error at x, from the value paths: (t - I_V)^2
+    // estimates (t - I)^2 + Var I_V; the variance is subtracted with the
+    // variation paths' independent estimate, (t - I_V)(t - I_A) being unbiased.
+    double loss = 0.0;
     for (size_t j = 0; j < pixels.size(); ++j) {
-      const double scale =
-          std::sqrt(drawn[j].weight * RelativeWeight(pixels[j].target) / double(pixels.size()));
-      problem.AddResidualBlock(
-          new PixelResidual(records[j], pixels[j].target, scale, e.setup.config), nullptr,
-          y.v.data());
+      const double value = ReplayPath(*value_paths[j], x, e.setup.config);
+      const double variation_at_x = ReplayPath(*variation_paths[j], x, e.setup.config);
+      const double t = pixels[j].target;
+      // The metric's weight 1 / (level^2 + 0.01) (see PixelRef::level).
+      const double weight =
+          drawn[j].weight * RelativeWeight(pixels[j].level) / double(pixels.size());
+      loss += weight * (t - value) * (t - variation_at_x);
+      problem.AddResidualBlock(new PixelResidual(variation_paths[j], t + variation_at_x - value,
+                                                 std::sqrt(weight), e.setup.config),
+                               nullptr, y.v.data());
     }
     ConfigureFurParameterBlock(&problem, y.v.data(), e.fixed);
     ceres::Solver::Options options;
@@ -298,11 +357,12 @@ SolveResult SolveLm(const EstimateOptions& o, const Experiment& e) {
     options.callbacks.push_back(&stop);
     ceres::Solver::Summary summary;
     ceres::Solve(options, &problem, &summary);
-    // The subset's cost at x before the step: an unbiased estimate (fresh
-    // pixels, fresh paths) of the relative error at the current estimate.
-    const double loss = 2.0 * summary.initial_cost;
     result.history.push_back({SecondsSince(start), loss, x});
     PrintProgress("lm", k, loss, SecondsSince(start));
+    VLOG(1) << "trace " << trace_seconds << " s, solve " << summary.total_time_in_seconds
+            << " s, " << summary.iterations.size() - 1 << " LM iterations ("
+            << summary.num_successful_steps << " successful), cost " << summary.initial_cost
+            << " -> " << summary.final_cost;
     if (summary.termination_type == ceres::USER_FAILURE) {
       result.notes.push_back("outer iteration " + std::to_string(k) + ": " + summary.message);
     }
@@ -316,6 +376,10 @@ SolveResult SolveLm(const EstimateOptions& o, const Experiment& e) {
     x = y;
     iterates.push_back(x);
     ++result.iterations;
+    if (TailHasSettled(iterates, e.fixed, o.lm_settle_window, o.lm_settle_tolerance)) {
+      result.notes.push_back("settled after " + std::to_string(k + 1) + " outer iterations");
+      break;
+    }
   }
   result.interrupted = Interrupted();
   // Tail average of the outer iterates (fixed parameters stay bit-identical).
@@ -366,7 +430,7 @@ SolveResult SolveAdam(const EstimateOptions& o, const Experiment& e) {
       const double value = ReplayPath(*radiance[j], x, config);
       const Jet10 d = ReplayPath(*derivative[j], xj, config);
       const double r = pixels[j].target - value;
-      loss += r * r * RelativeWeight(pixels[j].target) / double(pixels.size());
+      loss += r * r * RelativeWeight(pixels[j].level) / double(pixels.size());
       for (int i = 0; i < kNumFurParams; ++i) grad[i] += -2.0 * r * d.v[i] / double(pixels.size());
     }
     result.history.push_back({SecondsSince(start), loss, x});
@@ -410,11 +474,11 @@ std::array<std::optional<double>, kNumFurParams> Uncertainty(const EstimateOptio
   const std::vector<SampledPixel> drawn = sampler.Draw(count, rng);
   std::vector<PixelRef> pixels;
   for (const SampledPixel& s : drawn) pixels.push_back(sampler.pixel(s.index));
-  const auto records = TracePixels(e, pixels, p, o.lm_spp, HashSeed(o.seed, {0x32}));
+  const auto records = TracePixels(e, pixels, p, o.lm_deriv_spp, HashSeed(o.seed, {0x32}));
   FurParams<double> y = p;
   ceres::Problem problem;
   for (size_t j = 0; j < pixels.size(); ++j) {
-    const double scale = std::sqrt(RelativeWeight(pixels[j].target) / double(pixels.size()));
+    const double scale = std::sqrt(RelativeWeight(pixels[j].level) / double(pixels.size()));
     problem.AddResidualBlock(new PixelResidual(records[j], pixels[j].target, scale, e.setup.config),
                              nullptr, y.v.data());
   }
@@ -431,9 +495,15 @@ std::array<std::optional<double>, kNumFurParams> Uncertainty(const EstimateOptio
   for (int i = 0; i < kNumFurParams; ++i) {
     if (!std::binary_search(e.fixed.begin(), e.fixed.end(), i)) free.push_back(i);
   }
+  // With a SubsetManifold the Jacobian's columns are the tangent space: the
+  // free parameters, in order.
+  const bool tangent = crs.num_cols == int(free.size());
+  CHECK(tangent || crs.num_cols == kNumFurParams) << crs.num_cols;
   Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, kNumFurParams);
   for (int r = 0; r < crs.num_rows; ++r) {
-    for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) J(r, crs.cols[k]) = crs.values[k];
+    for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) {
+      J(r, tangent ? free[crs.cols[k]] : crs.cols[k]) = crs.values[k];
+    }
   }
   Eigen::MatrixXd Js(J.rows(), int(free.size()));
   for (int c = 0; c < int(free.size()); ++c) Js.col(c) = J.col(free[c]) * kFurParamBounds[free[c]].range();
@@ -480,6 +550,27 @@ std::string ViewFile(const Experiment& e, const std::string& stem, int view, con
   return stem + (several ? "_" + e.setup.scene.views[view].name : std::string()) + ext;
 }
 
+// Renders every view at p with the evaluation seed, writes <stem>.exr/.png per
+// view into out and returns image_rel_mse: the mean over all pixels of all
+// views of (I - I_target)^2 / (I_target^2 + 0.01).
+double EvaluateAndWrite(const Experiment& e, const FurParams<double>& p, int spp,
+                        const fs::path& out, const std::string& stem) {
+  double sum = 0.0;
+  size_t count = 0;
+  for (size_t v = 0; v < e.targets.size(); ++v) {
+    const Image image = RenderImageAt(e, int(v), p, spp, kEvalSeed, stem.c_str());
+    const Image& target = e.targets[v];
+    for (size_t k = 0; k < target.pixels.size(); ++k) {
+      const double d = double(image.pixels[k]) - double(target.pixels[k]);
+      sum += d * d * RelativeWeight(target.pixels[k]);
+      ++count;
+    }
+    WriteImage((out / ViewFile(e, stem, int(v), ".exr")).string(), image);
+    WriteImage((out / ViewFile(e, stem, int(v), ".png")).string(), image);
+  }
+  return sum / double(std::max<size_t>(1, count));
+}
+
 }  // namespace
 
 void AddEstimateOptions(CLI::App& app, EstimateOptions* o) {
@@ -497,10 +588,18 @@ void AddEstimateOptions(CLI::App& app, EstimateOptions* o) {
       ->check(CLI::NonNegativeNumber);
   app.add_option("--lm-pixels", o->lm_pixels, "LM: pixels per outer iteration")
       ->check(CLI::Range(1, 1 << 22));
-  app.add_option("--lm-spp", o->lm_spp, "LM: paths per pixel")->check(CLI::Range(1, 1 << 20));
+  app.add_option("--lm-spp", o->lm_spp, "LM: value paths per pixel")->check(CLI::Range(1, 1 << 20));
+  app.add_option("--lm-deriv-spp", o->lm_deriv_spp, "LM: variation (Jacobian) paths per pixel")
+      ->check(CLI::Range(1, 1 << 20));
   app.add_option("--lm-inner", o->lm_inner, "LM: iterations per subset")->check(CLI::Range(1, 1000));
   app.add_option("--lm-outer", o->lm_max_outer, "LM: outer iterations at most")
       ->check(CLI::Range(1, 100000));
+  app.add_option("--lm-settle-window", o->lm_settle_window,
+                 "LM: stop when the means of the last two windows of this many iterates agree (0: never)")
+      ->check(CLI::Range(0, 100000));
+  app.add_option("--lm-settle-tolerance", o->lm_settle_tolerance,
+                 "LM: that agreement, as a fraction of each parameter's range")
+      ->check(CLI::PositiveNumber);
   app.add_option("--sampling", o->sampling, "LM pixel sampling: balanced or uniform")
       ->check(CLI::IsMember({"balanced", "uniform"}));
   app.add_option("--batch", o->batch, "Adam: pixels per step")->check(CLI::Range(1, 1 << 20));
@@ -542,27 +641,16 @@ int RunEstimate(const EstimateOptions& o) {
   std::signal(SIGINT, previous == SIG_ERR ? SIG_DFL : previous);
   for (const std::string& note : result.notes) LOG(WARNING) << note;
 
-  // Final evaluation: render at the estimate with its own seed; the relative
-  // error against the target over every pixel of every view.
+  // Final evaluation: render at the estimate (and at the initial values, for
+  // comparison) with their own seed; the relative error against the target
+  // over every pixel of every view.
   const fs::path out(o.out_dir);
-  std::optional<double> rel_mse;
+  std::optional<double> rel_mse, init_rel_mse;
   std::array<std::optional<double>, kNumFurParams> sd;
   std::vector<std::string> undetermined;
   if (!result.interrupted) {
-    double sum = 0.0;
-    size_t count = 0;
-    for (size_t v = 0; v < e.targets.size(); ++v) {
-      const Image estimate = RenderImageAt(e, int(v), result.params, o.eval_spp, kEvalSeed, "estimate");
-      const Image& target = e.targets[v];
-      for (size_t k = 0; k < target.pixels.size(); ++k) {
-        const double d = double(estimate.pixels[k]) - double(target.pixels[k]);
-        sum += d * d / (double(target.pixels[k]) * target.pixels[k] + kRelativeFloor);
-        ++count;
-      }
-      WriteImage((out / ViewFile(e, "estimate", int(v), ".exr")).string(), estimate);
-      WriteImage((out / ViewFile(e, "estimate", int(v), ".png")).string(), estimate);
-    }
-    rel_mse = sum / double(std::max<size_t>(1, count));
+    init_rel_mse = EvaluateAndWrite(e, e.init, o.eval_spp, out, "initial");
+    rel_mse = EvaluateAndWrite(e, result.params, o.eval_spp, out, "estimate");
     sd = Uncertainty(o, e, result.params, &undetermined);
     if (!undetermined.empty()) {
       std::string names;
@@ -577,7 +665,8 @@ int RunEstimate(const EstimateOptions& o) {
   }
 
   std::ostringstream csv;
-  csv << std::setprecision(10) << "seconds,loss";
+  // Full precision, so that frozen parameters read back bit-identical.
+  csv << std::setprecision(17) << "seconds,loss";
   for (auto name : kFurParamNames) csv << "," << name;
   csv << "\n";
   for (const HistoryRow& row : result.history) {
@@ -599,6 +688,7 @@ int RunEstimate(const EstimateOptions& o) {
       {"truth", e.truth ? ParamsJson(*e.truth) : nlohmann::json(nullptr)},
       {"uncertainty", uncertainty},
       {"image_rel_mse", rel_mse ? nlohmann::json(*rel_mse) : nlohmann::json(nullptr)},
+      {"init_image_rel_mse", init_rel_mse ? nlohmann::json(*init_rel_mse) : nlohmann::json(nullptr)},
       {"wall_seconds", result.wall_seconds},
       {"iterations", result.iterations},
       {"interrupted", result.interrupted},
@@ -607,7 +697,10 @@ int RunEstimate(const EstimateOptions& o) {
   j["settings"] = {{"scene", e.setup.scene.path},  {"seed", o.seed},
                    {"threads", e.setup.threads},   {"fixed", nlohmann::json::array()},
                    {"lm_pixels", o.lm_pixels},     {"lm_spp", o.lm_spp},
-                   {"lm_inner", o.lm_inner},       {"lm_max_outer", o.lm_max_outer},
+                   {"lm_deriv_spp", o.lm_deriv_spp},
+                   {"lm_inner", o.lm_inner},
+                   {"lm_settle_window", o.lm_settle_window},
+                   {"lm_settle_tolerance", o.lm_settle_tolerance},       {"lm_max_outer", o.lm_max_outer},
                    {"sampling", o.sampling},       {"batch", o.batch},
                    {"spp", o.spp},                 {"deriv_spp", o.deriv_spp},
                    {"lr", o.lr},                   {"target_spp", o.target_spp},

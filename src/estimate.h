@@ -26,10 +26,16 @@ struct EstimateOptions {
   double time_budget = 0.0;   // seconds; 0: the solver's own stopping rule
 
   // Levenberg-Marquardt on stochastic subsets.
-  int lm_pixels = 512;        // pixels per outer iteration
-  int lm_spp = 32;            // paths per pixel, traced once per outer iteration
-  int lm_inner = 6;           // LM iterations on one subset's replayed residuals
+  // Few pixels, many variation paths: noisy variation paths shrink LM's steps
+  // (their noise acts as a trust region), which slowed convergence more than
+  // fewer pixels did; measurements in the README.
+  int lm_pixels = 128;        // pixels per outer iteration
+  int lm_spp = 128;           // value paths per pixel, traced once per outer iteration
+  int lm_deriv_spp = 256;     // variation paths per pixel, replayed by LM
+  int lm_inner = 3;           // LM iterations on one subset's replayed residuals
   int lm_max_outer = 40;
+  int lm_settle_window = 6;   // stopping rule (TailHasSettled)
+  double lm_settle_tolerance = 0.005;
   std::string sampling = "balanced";  // or "uniform"
 
   // Adam, as the paper ran it.

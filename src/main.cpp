@@ -51,7 +51,10 @@ int main(int argc, char** argv) {
     std::cerr << "hairceres: " << e.what() << "\n" << app.help();
     return 2;
   }
-  if (verbose) FLAGS_minloglevel = google::INFO;
+  if (verbose) {
+    FLAGS_minloglevel = google::INFO;
+    FLAGS_v = 1;
+  }
 
   try {
     if (app.got_subcommand("bcsdf")) return hairceres::RunBcsdfCommand(bcsdf_options);

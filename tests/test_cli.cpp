@@ -21,10 +21,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct CommandResult {
-  int status = -1;
-  std::string out, err;
-};
+using testing::CommandResult;
 
 class CliTest : public testing::TempDirTest {
  protected:
@@ -34,19 +31,7 @@ class CliTest : public testing::TempDirTest {
     return p.string();
   }
 
-  CommandResult Run(const std::string& args) {
-    const std::string out = (dir_ / "stdout").string(), err = (dir_ / "stderr").string();
-    const std::string cmd = std::string(HAIRCERES_CLI) + " " + args + " >" + out + " 2>" + err;
-    CommandResult r;
-    const int raw = std::system(cmd.c_str());
-    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-    std::stringstream o, e;
-    o << std::ifstream(out).rdbuf();
-    e << std::ifstream(err).rdbuf();
-    r.out = o.str();
-    r.err = e.str();
-    return r;
-  }
+  testing::CommandResult Run(const std::string& args) { return testing::RunCli(args, dir_); }
 
   std::string SeedParamsFile(const std::string& name = "p.json") {
     return Write(name, FurParamsToJson(SeedTruth()).dump());

@@ -132,7 +132,7 @@ TEST(PixelSampler, BalancedWeightsAreUnbiased) {
   std::vector<PixelRef> pool;
   for (int k = 0; k < 1000; ++k) {
     const double t = values.Uniform() < 0.1 ? values.Uniform(1.0, 5.0) : values.Uniform(0.0, 0.2);
-    pool.push_back({0, k % 40, k / 40, t});
+    pool.push_back({0, k % 40, k / 40, t, t});
   }
   double pool_mean = 0.0;
   for (const PixelRef& p : pool) pool_mean += p.target * p.target / pool.size();

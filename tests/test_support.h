@@ -4,8 +4,11 @@
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <memory>
+#include <sstream>
 #include <string>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
@@ -59,6 +62,28 @@ class TempDirTest : public ::testing::Test {
 
   std::filesystem::path dir_;
 };
+
+// What a command printed and its exit status.
+struct CommandResult {
+  int status = -1;
+  std::string out, err;
+};
+
+// Runs `hairceres <args>` (the CLI under test) through the shell, capturing
+// stdout and stderr in files of `dir`.
+inline CommandResult RunCli(const std::string& args, const std::filesystem::path& dir) {
+  const std::string out = (dir / "stdout").string(), err = (dir / "stderr").string();
+  const std::string cmd = std::string(HAIRCERES_CLI) + " " + args + " >" + out + " 2>" + err;
+  CommandResult r;
+  const int raw = std::system(cmd.c_str());
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  std::stringstream o, e;
+  o << std::ifstream(out).rdbuf();
+  e << std::ifstream(err).rdbuf();
+  r.out = o.str();
+  r.err = e.str();
+  return r;
+}
 
 // The message of the E that fn() throws, or a test failure if it throws none.
 template <typename E, typename Fn>

@@ -12,12 +12,12 @@ PixelSampler::PixelSampler(std::vector<PixelRef> pool, PixelSampling strategy)
   if (strategy_ == PixelSampling::kBalanced) {
     std::vector<double> values;
     values.reserve(pool_.size());
-    for (const PixelRef& p : pool_) values.push_back(p.target);
+    for (const PixelRef& p : pool_) values.push_back(p.level);
     const size_t k = values.size() * 9 / 10;
     std::nth_element(values.begin(), values.begin() + k, values.end());
     const double threshold = values[k];
     for (int i = 0; i < int(pool_.size()); ++i) {
-      (pool_[i].target > threshold ? highlights_ : rest_).push_back(i);
+      (pool_[i].level > threshold ? highlights_ : rest_).push_back(i);
     }
     // A flat image has no highlights to balance: fall back to uniform.
     if (highlights_.empty() || rest_.empty()) strategy_ = PixelSampling::kUniform;

@@ -60,11 +60,23 @@ struct StrandShape {
   }
 };
 
-StrandShape RandomStrandShape(const Eigen::Vector3f& n, float length, const FurBallOptions& o, GroomRng& rng) {
+// The direction a strand rooted at normal n grows in: tilted from n by
+// lean_deg toward the south pole (at the poles, toward any tangent).
+Eigen::Vector3f GrowthDirection(const Eigen::Vector3f& n, const FurBallOptions& o) {
+  if (o.lean_deg <= 0.0f) return n;
+  Eigen::Vector3f down = -Eigen::Vector3f::UnitY() + n.y() * n;
+  if (down.squaredNorm() < 1e-8f) down = n.unitOrthogonal();
+  const float lean = o.lean_deg * kPi / 180.0f;
+  return (std::cos(lean) * n + std::sin(lean) * down.normalized()).normalized();
+}
+
+StrandShape RandomStrandShape(const Eigen::Vector3f& normal, float length, const FurBallOptions& o,
+                              GroomRng& rng) {
   StrandShape s;
+  const Eigen::Vector3f n = GrowthDirection(normal, o);
   s.n = n;
   Basis(n, &s.b1, &s.b2);
-  s.root = o.sphere_radius * n;
+  s.root = o.sphere_radius * normal;
   s.length = length;
   s.phase = 2.0f * kPi * rng.Uniform();
   return s;

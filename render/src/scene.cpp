@@ -140,6 +140,7 @@ constexpr Interval kAnyReal{};
 constexpr Interval kPositive{0.0, true, kInf, true};
 constexpr Interval kNonNegative{0.0, false, kInf, true};
 constexpr Interval kUnitClosed{0.0, false, 1.0, false};
+constexpr Interval kLeanRange{0.0, false, 90.0, false};  // degrees
 constexpr Interval kUnitHalfOpen{0.0, false, 1.0, true};
 constexpr Interval kFov{0.0, true, 180.0, true};
 
@@ -248,7 +249,7 @@ StraightSwatchOptions ParseSwatchOptions(const Node& node) {
 
 FurBallOptions ParseFurBallOptions(const Node& node) {
   const ObjectNode o(node, {"num_strands", "points_per_strand", "sphere_radius", "length", "length_jitter",
-                            "radius", "curl", "curl_turns", "clumping", "num_clumps", "seed"});
+                            "radius", "curl", "curl_turns", "clumping", "num_clumps", "lean_deg", "seed"});
   FurBallOptions f;
   ReadOptional(o, "num_strands", 1, kMaxCount, &f.num_strands);
   ReadOptional(o, "points_per_strand", 2, kMaxCount, &f.points_per_strand);
@@ -259,6 +260,7 @@ FurBallOptions ParseFurBallOptions(const Node& node) {
   ReadOptional(o, "curl", kNonNegative, &f.curl);
   ReadOptional(o, "curl_turns", kNonNegative, &f.curl_turns);
   ReadOptional(o, "clumping", kUnitClosed, &f.clumping);
+  ReadOptional(o, "lean_deg", kLeanRange, &f.lean_deg);
   ReadOptional(o, "num_clumps", 1, kMaxCount, &f.num_clumps);
   ReadOptionalSeed(o, &f.seed);
   CheckPointCount(o, f.num_strands, f.points_per_strand);

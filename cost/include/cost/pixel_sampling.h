@@ -16,6 +16,10 @@ struct PixelRef {
   int x = 0;
   int y = 0;
   double target = 0.0;
+  // The target's mean over the 3x3 pixels around: a level with a ninth of
+  // the target's noise, for weights and highlight classes. Weighting by the
+  // pixel's own noisy target would favour pixels whose noise is low.
+  double level = 0.0;
 };
 
 struct SampledPixel {
@@ -25,7 +29,7 @@ struct SampledPixel {
 
 enum class PixelSampling {
   kUniform,   // every covered pixel alike
-  kBalanced,  // half from the highlights (target above the pool's 90th percentile), half from the rest
+  kBalanced,  // half from the highlights (level above the pool's 90th percentile), half from the rest
 };
 
 class PixelSampler {

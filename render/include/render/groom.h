@@ -139,6 +139,9 @@ struct FurBallOptions {
   float curl_turns = 1.5f;       // helix turns over the strand length
   float clumping = 0.5f;         // 0: none, 1: tips collapse onto the guide
   int num_clumps = 300;
+  // Strands lean from the surface normal toward the south pole (-y) by this
+  // many degrees, as combed fur lies; 0 grows them straight out.
+  float lean_deg = 0.0f;
   uint64_t seed = 1;
 };
 Groom MakeFurBall(const FurBallOptions& options = {});

@@ -30,6 +30,7 @@
 //        furball: num_strands >= 1, points_per_strand >= 2, sphere_radius > 0,
 //                 length > 0, length_jitter in [0, 1), radius > 0, curl >= 0,
 //                 curl_turns >= 0, clumping in [0, 1], num_clumps >= 1,
+//                 lean_deg in [0, 90] (strands lean toward -y, as combed fur),
 //                 seed (integer >= 0)
 //        (num_strands * points_per_strand <= 1e8)
 //   plus, optionally, at most one of

@@ -1,0 +1,191 @@
+// The estimator end to end, through the command line on the tiny scene
+// (tests/scenes/tiny.json): recovery, bounds, frozen parameters, the schema of
+// result.json, and both solvers lowering the error from the same start.
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "cost/parameter_block.h"
+#include "test_support.h"
+
+namespace hairceres {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kTinyScene = std::string(HAIRCERES_SOURCE_DIR) + "/tests/scenes/tiny.json";
+
+class EstimateTest : public testing::TempDirTest {
+ protected:
+  std::string WriteParams(const std::string& name, const FurParams<double>& p) {
+    const fs::path path = dir_ / name;
+    std::ofstream(path) << FurParamsToJson(p).dump();
+    return path.string();
+  }
+
+  // Runs an estimate on the tiny scene with a rendered target (cached in the
+  // test cache folder) and returns result.json; the output folder is dir_/name.
+  nlohmann::json Estimate(const std::string& name, const FurParams<double>& init,
+                          const std::string& args) {
+    const fs::path out = dir_ / name;
+    const std::string cmd = "--scene " + kTinyScene + " --truth " + WriteParams("truth.json", SeedTruth()) +
+                            " --init " + WriteParams(name + "_init.json", init) + " --out " +
+                            out.string() + " --threads 2 --target-spp 512 --eval-spp 256 " + args;
+    last_ = testing::RunCli(cmd, dir_);
+    EXPECT_EQ(last_.status, 0) << last_.err;
+    std::ifstream in(out / "result.json");
+    if (!in) {
+      ADD_FAILURE() << "no result.json in " << out;
+      return nlohmann::json::object();
+    }
+    return nlohmann::json::parse(in);
+  }
+
+  // history.csv as rows of numbers (seconds, loss, ten parameters).
+  static std::vector<std::vector<double>> History(const fs::path& path) {
+    std::ifstream in(path);
+    std::string line;
+    std::getline(in, line);  // header
+    std::vector<std::vector<double>> rows;
+    while (std::getline(in, line)) {
+      std::vector<double> row;
+      std::stringstream ss(line);
+      std::string cell;
+      while (std::getline(ss, cell, ',')) row.push_back(std::stod(cell));
+      rows.push_back(row);
+    }
+    return rows;
+  }
+
+  static FurParams<double> Params(const nlohmann::json& j) { return FurParamsFromJson(j, "result"); }
+
+  testing::CommandResult last_;
+};
+
+// The truth with some parameters changed: a start for the estimator.
+FurParams<double> TruthExcept(const std::vector<std::pair<int, double>>& changes) {
+  FurParams<double> p = SeedTruth();
+  for (const auto& [index, value] : changes) p[index] = value;
+  return p;
+}
+
+std::string FixAllBut(const std::vector<int>& free) {
+  std::string fix;
+  for (int i = 0; i < kNumFurParams; ++i) {
+    if (std::find(free.begin(), free.end(), i) != free.end()) continue;
+    fix += (fix.empty() ? "" : ",") + std::string(kFurParamNames[i]);
+  }
+  return fix;
+}
+
+constexpr int kBetaM = 1, kEta = 3, kKappa = 5, kSigmaCA = 6, kSigmaMA = 8;
+
+// On the tiny scene's soft lights sigma_c_a, kappa and eta change the image
+// most (relative error 0.04-0.15 for the starts below, against 0.008 of noise
+// between 1024- and 4096-sample renders at the truth); beta_m and the other
+// medulla parameters barely show.
+
+TEST_F(EstimateTest, LmRecoversThreeParameters) {
+  const FurParams<double> init = TruthExcept({{kEta, 1.4}, {kKappa, 0.6}, {kSigmaCA, 2.0}});
+  const nlohmann::json r =
+      Estimate("lm", init,
+               "--solver lm --fix " + FixAllBut({kEta, kKappa, kSigmaCA}) +
+                   " --lm-outer 16 --lm-pixels 100 --lm-spp 64 --lm-deriv-spp 128 --seed 2");
+  const FurParams<double> truth = SeedTruth(), est = Params(r["params"]);
+  for (int i : {kEta, kKappa, kSigmaCA}) {
+    ASSERT_TRUE(r["uncertainty"][std::string(kFurParamNames[i])].is_number()) << kFurParamNames[i];
+    // Within 8% of the bound range and three times closer than the start:
+    // over seeds 1-3 the errors stayed below 5.6%, 5.4% and 0.6% of the range
+    // for eta, kappa and sigma_c_a (at least 3.6 times closer than the start).
+    EXPECT_NEAR(est[i], truth[i], 0.08 * kFurParamBounds[i].range()) << kFurParamNames[i];
+    EXPECT_LT(std::abs(est[i] - truth[i]), 0.35 * std::abs(init[i] - truth[i])) << kFurParamNames[i];
+  }
+  EXPECT_LT(r["image_rel_mse"].get<double>(), r["init_image_rel_mse"].get<double>());
+}
+
+TEST_F(EstimateTest, BoundsHoldWithTheTruthOnABoundAndFrozenParametersStayBitIdentical) {
+  // sigma_m_a's truth is 0, its lower bound; start it at the bound as well as
+  // inside it, with kappa and g frozen at values that are not the truth's.
+  for (double start : {0.0, 1.0}) {
+    SCOPED_TRACE(start);
+    FurParams<double> init = TruthExcept({{kSigmaMA, start}, {kBetaM, 3.0}});
+    init[kKappa] = 0.4123456789012345;
+    init[9] = 0.2987654321098765;  // g
+    const std::string name = start == 0.0 ? "on_bound" : "inside";
+    const nlohmann::json r = Estimate(
+        name, init, "--solver lm --fix kappa,g --lm-outer 4 --lm-pixels 200 --lm-spp 32 --lm-deriv-spp 8");
+    const auto history = History(dir_ / name / "history.csv");
+    ASSERT_FALSE(history.empty());
+    std::vector<FurParams<double>> visited;
+    for (const auto& row : history) {
+      ASSERT_EQ(row.size(), 2u + kNumFurParams);
+      visited.push_back(FurParams<double>::FromArray(row.data() + 2));
+    }
+    visited.push_back(Params(r["params"]));
+    for (const FurParams<double>& p : visited) {
+      for (int i = 0; i < kNumFurParams; ++i) {
+        EXPECT_GE(p[i], kFurParamBounds[i].lower) << kFurParamNames[i];
+        EXPECT_LE(p[i], kFurParamBounds[i].upper) << kFurParamNames[i];
+      }
+      EXPECT_EQ(p[kKappa], init[kKappa]);  // bit-identical
+      EXPECT_EQ(p[9], init[9]);
+    }
+    EXPECT_EQ(r["uncertainty"]["kappa"], nullptr);
+    EXPECT_EQ(r["uncertainty"]["g"], nullptr);
+  }
+}
+
+TEST_F(EstimateTest, ResultJsonHasTheDocumentedSchema) {
+  const nlohmann::json r =
+      Estimate("schema", TruthExcept({{kSigmaCA, 1.0}}),
+               "--solver lm --fix " + FixAllBut({kSigmaCA}) + " --lm-outer 2 --lm-pixels 100 --lm-spp 16");
+  EXPECT_EQ(r["solver"], "lm");
+  for (const char* key : {"params", "init", "truth", "uncertainty"}) {
+    ASSERT_TRUE(r[key].is_object()) << key;
+    EXPECT_EQ(r[key].size(), size_t(kNumFurParams)) << key;
+    for (const std::string_view name_view : kFurParamNames) {
+      const std::string name(name_view);
+      ASSERT_TRUE(r[key].contains(name)) << key << "." << name;
+      EXPECT_TRUE(r[key][name].is_number() || (std::string(key) == "uncertainty" && r[key][name].is_null()))
+          << key << "." << name;
+    }
+  }
+  EXPECT_TRUE(r["uncertainty"]["sigma_c_a"].is_number());
+  EXPECT_TRUE(r["uncertainty"]["beta_m"].is_null());  // fixed
+  EXPECT_TRUE(r["image_rel_mse"].is_number());
+  EXPECT_GE(r["image_rel_mse"].get<double>(), 0.0);
+  EXPECT_TRUE(r["wall_seconds"].is_number());
+  EXPECT_GT(r["wall_seconds"].get<double>(), 0.0);
+  EXPECT_EQ(r["iterations"], 2);
+  EXPECT_EQ(r["interrupted"], false);
+  EXPECT_EQ(r["history"], "history.csv");
+  for (const char* file : {"history.csv", "target.exr", "target.png", "estimate.exr", "estimate.png"}) {
+    EXPECT_GT(fs::file_size(dir_ / "schema" / file), 0u) << file;
+  }
+  EXPECT_EQ(History(dir_ / "schema" / "history.csv").size(), 2u);
+}
+
+TEST_F(EstimateTest, AdamAndLmBothLowerTheErrorFromTheSameStart) {
+  const FurParams<double> init = TruthExcept({{kKappa, 0.55}, {kSigmaCA, 1.5}});
+  const std::string fix = " --fix " + FixAllBut({kKappa, kSigmaCA});
+  const nlohmann::json lm =
+      Estimate("lm", init, "--solver lm" + fix + " --lm-outer 4 --lm-pixels 200 --lm-spp 32 --lm-deriv-spp 8");
+  // Adam with the paper's step rule, fewer samples so that it runs in seconds.
+  const nlohmann::json adam =
+      Estimate("adam", init, "--solver adam" + fix + " --adam-steps 60 --batch 16 --spp 256 --deriv-spp 32 --lr 0.02");
+  for (const nlohmann::json* r : {&lm, &adam}) {
+    EXPECT_LT((*r)["image_rel_mse"].get<double>(), (*r)["init_image_rel_mse"].get<double>())
+        << (*r)["solver"];
+  }
+  EXPECT_DOUBLE_EQ(lm["init_image_rel_mse"].get<double>(), adam["init_image_rel_mse"].get<double>());
+}
+
+}  // namespace
+}  // namespace hairceres
