@@ -346,7 +346,11 @@ SolveResult SolveLm(const EstimateOptions& o, const Experiment& e) {
                                                  std::sqrt(weight), e.setup.config),
                                nullptr, y.v.data());
     }
-    ConfigureFurParameterBlock(&problem, y.v.data(), e.fixed);
+    // The box trust region: replayed paths stay good estimators only near
+    // the parameters they were traced at (their importance weights grow
+    // heavy-tailed toward sharper lobes), so a subset may move each parameter
+    // by at most lm_step_limit of its range.
+    ConfigureFurParameterBlock(&problem, y.v.data(), e.fixed, o.lm_step_limit);
     ceres::Solver::Options options;
     options.minimizer_type = ceres::TRUST_REGION;
     options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
@@ -594,6 +598,9 @@ void AddEstimateOptions(CLI::App& app, EstimateOptions* o) {
   app.add_option("--lm-inner", o->lm_inner, "LM: iterations per subset")->check(CLI::Range(1, 1000));
   app.add_option("--lm-outer", o->lm_max_outer, "LM: outer iterations at most")
       ->check(CLI::Range(1, 100000));
+  app.add_option("--lm-step-limit", o->lm_step_limit,
+                 "LM: largest move per outer iteration, as a fraction of each range (0: none)")
+      ->check(CLI::Range(0.0, 1.0));
   app.add_option("--lm-settle-window", o->lm_settle_window,
                  "LM: stop when the means of the last two windows of this many iterates agree (0: never)")
       ->check(CLI::Range(0, 100000));
@@ -699,6 +706,7 @@ int RunEstimate(const EstimateOptions& o) {
                    {"lm_pixels", o.lm_pixels},     {"lm_spp", o.lm_spp},
                    {"lm_deriv_spp", o.lm_deriv_spp},
                    {"lm_inner", o.lm_inner},
+                   {"lm_step_limit", o.lm_step_limit},
                    {"lm_settle_window", o.lm_settle_window},
                    {"lm_settle_tolerance", o.lm_settle_tolerance},       {"lm_max_outer", o.lm_max_outer},
                    {"sampling", o.sampling},       {"batch", o.batch},

@@ -124,6 +124,24 @@ TEST(FurProblem, BoundsHoldAndFixedParametersStayBitIdentical) {
   EXPECT_THROW(ParseFixedParameters("kappa,gamma"), ParamError);
 }
 
+// A step limit is a box around the current values, inside the spec's bounds.
+TEST(FurProblem, StepLimitIsABoxInsideTheBounds) {
+  FurParams<double> x = SeedTruth();  // sigma_m_a = 0: the box is clipped there
+  ceres::Problem problem;
+  ConfigureFurParameterBlock(&problem, x.v.data(), {kKappa}, 0.05);
+  for (int i = 0; i < kNumFurParams; ++i) {
+    if (i == kKappa) continue;
+    const ParamBounds& b = kFurParamBounds[i];
+    EXPECT_DOUBLE_EQ(problem.GetParameterLowerBound(x.v.data(), i),
+                     std::max(b.lower, x[i] - 0.05 * b.range()))
+        << kFurParamNames[i];
+    EXPECT_DOUBLE_EQ(problem.GetParameterUpperBound(x.v.data(), i),
+                     std::min(b.upper, x[i] + 0.05 * b.range()))
+        << kFurParamNames[i];
+  }
+  EXPECT_EQ(problem.GetParameterLowerBound(x.v.data(), 8), 0.0);  // sigma_m_a on its bound
+}
+
 // The balanced sampler's weights make the subset mean an unbiased estimate of
 // the pool mean: over many draws the weighted mean of a pixel function agrees
 // with its pool mean within 4 standard errors.

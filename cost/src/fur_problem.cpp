@@ -26,7 +26,8 @@ std::vector<int> ParseFixedParameters(const std::string& names) {
 }
 
 void ConfigureFurParameterBlock(ceres::Problem* problem, double* params,
-                                const std::vector<int>& fixed) {
+                                const std::vector<int>& fixed, double step_limit) {
+  CHECK_GE(step_limit, 0.0);
   problem->AddParameterBlock(params, kNumFurParams);
   if (int(fixed.size()) == kNumFurParams) {
     problem->SetParameterBlockConstant(params);
@@ -38,8 +39,10 @@ void ConfigureFurParameterBlock(ceres::Problem* problem, double* params,
   }
   for (int i = 0; i < kNumFurParams; ++i) {
     if (std::binary_search(fixed.begin(), fixed.end(), i)) continue;
-    problem->SetParameterLowerBound(params, i, kFurParamBounds[i].lower);
-    problem->SetParameterUpperBound(params, i, kFurParamBounds[i].upper);
+    const ParamBounds& b = kFurParamBounds[i];
+    const double reach = step_limit > 0.0 ? step_limit * b.range() : b.range();
+    problem->SetParameterLowerBound(params, i, std::max(b.lower, params[i] - reach));
+    problem->SetParameterUpperBound(params, i, std::min(b.upper, params[i] + reach));
   }
 }
 

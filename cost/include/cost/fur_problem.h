@@ -16,9 +16,11 @@ namespace hairceres {
 std::vector<int> ParseFixedParameters(const std::string& names);
 
 // Adds the block (if needed), sets the spec's bounds on every free parameter
-// and freezes `fixed`. All parameters fixed: the block is constant.
+// and freezes `fixed`. All parameters fixed: the block is constant. A
+// step_limit > 0 also keeps each free parameter within that fraction of its
+// range of its current value (a box trust region).
 void ConfigureFurParameterBlock(ceres::Problem* problem, double* params,
-                                const std::vector<int>& fixed);
+                                const std::vector<int>& fixed, double step_limit = 0.0);
 
 // Projects onto the bounds (used by the Adam baseline after each step).
 void ProjectOntoBounds(double* params);
