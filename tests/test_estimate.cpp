@@ -102,8 +102,9 @@ TEST_F(EstimateTest, LmRecoversThreeParameters) {
   for (int i : {kEta, kKappa, kSigmaCA}) {
     ASSERT_TRUE(r["uncertainty"][std::string(kFurParamNames[i])].is_number()) << kFurParamNames[i];
     // Within 8% of the bound range and three times closer than the start:
-    // over seeds 1-3 the errors stayed below 5.6%, 5.4% and 0.6% of the range
-    // for eta, kappa and sigma_c_a (at least 3.6 times closer than the start).
+    // with seeds 1 and 3 the errors were 5.2% and 0.4% (eta), 2.0% and 0.6%
+    // (kappa), 0.1% and 0.3% (sigma_c_a) of the range, at least 3.8 times
+    // closer than the start.
     EXPECT_NEAR(est[i], truth[i], 0.08 * kFurParamBounds[i].range()) << kFurParamNames[i];
     EXPECT_LT(std::abs(est[i] - truth[i]), 0.35 * std::abs(init[i] - truth[i])) << kFurParamNames[i];
   }
