@@ -169,7 +169,7 @@ void LoadTargets(const EstimateOptions& o, Experiment* e) {
                        "' has no target: give --target, a \"target\" in the scene, or --truth");
     }
     std::ostringstream key;
-    key << "target-v1|" << scene_text << "|" << v << "|" << o.target_spp << "|" << kTargetSeed;
+    key << "target-v2|" << scene_text << "|" << v << "|" << o.target_spp << "|" << kTargetSeed;
     for (int i = 0; i < kNumFurParams; ++i) key << "|" << std::setprecision(17) << (*e->truth)[i];
     const fs::path cache_dir = fs::path(MedullaProfiles::DefaultCacheDir()) / "targets";
     const fs::path cached = cache_dir / ("target_" + HexHash(key.str()) + ".exr");

@@ -27,10 +27,13 @@ std::shared_ptr<PathRecord> SyntheticRecord(TestRng& rng, int paths) {
     const BcsdfQuery a{rng.Uniform(-1.2, 1.2), rng.Uniform(-1.2, 1.2), rng.Uniform(-kPi, kPi),
                        rng.Uniform(-1.0, 1.0)};
     const BcsdfQuery b{a.theta_i, rng.Uniform(-1.2, 1.2), rng.Uniform(-kPi, kPi), a.h};
-    record->ops.push_back({a, rng.Uniform(0.5, 2.0), PathOp::kConnect});
-    record->ops.push_back({b, rng.Uniform(0.5, 2.0), PathOp::kContinue});
-    record->ops.push_back({{}, rng.Uniform(0.1, 1.0), PathOp::kEmit});
-    record->ops.push_back({{}, 0.0, PathOp::kPathEnd});
+    record->ops.push_back(PathOp::AtVertex(a.theta_i, a.h));
+    const double connect_factor = rng.Uniform(0.5, 2.0);
+    record->ops.push_back(PathOp::Connect(a.theta_o, a.phi, connect_factor));
+    const double continue_factor = rng.Uniform(0.5, 2.0);
+    record->ops.push_back(PathOp::Continue(b.theta_o, b.phi, continue_factor));
+    record->ops.push_back(PathOp::Emit(rng.Uniform(0.1, 1.0)));
+    record->ops.push_back(PathOp::PathEnd());
     ++record->num_paths;
   }
   return record;
@@ -81,7 +84,9 @@ TEST(PixelResidual, NonFiniteValuesAreRejected) {
   const BcsdfConfig config{&DefaultTestProfiles(), kAllLobes};
   TestRng rng(43);
   auto record = SyntheticRecord(rng, 1);
-  record->ops[0].factor = std::numeric_limits<double>::infinity();
+  // The light connection's factor.
+  ASSERT_EQ(record->ops[1].kind, PathOp::kConnect);
+  record->ops[1].factor = std::numeric_limits<double>::infinity();
   const PixelResidual cost(record, 0.3, 1.0, config);
   FurParams<double> p = SeedTruth();
   const double* blocks[] = {p.v.data()};

@@ -86,7 +86,7 @@ double BcsdfSampler::LobePdf(int lobe, double theta_o, double phi) const {
     return M * WrappedGaussian(phi - LobeAzimuth(lobe, c_), b) / WrappedGaussianMass(b);
   }
   // sin(theta_o) uniform on [-1, 1]: 1/2 per unit solid angle times the phi density.
-  return 0.5 * phi_distribution_.Pdf(ScatteredAzimuth(lobe - kLobeTTs + 1, phi, c_));
+  return 0.5 * phi_distribution_.Pdf(WrapPi(phi - ScatteredAzimuthOffset(lobe - kLobeTTs + 1, c_)));
 }
 
 double BcsdfSampler::Pdf(double theta_o, double phi) const {
@@ -132,7 +132,7 @@ bool BcsdfSampler::Sample(const std::array<double, 4>& u, BcsdfSample* sample) c
   } else {
     const int order = lobe - kLobeTTs + 1;
     const double phi_q = phi_distribution_.Sample(u[1], u[2], nullptr);
-    phi = WrapPi(phi_q + order * kPi + (c_.gamma_t - c_.gamma_i) + 2.0 * (order - 1) * c_.gamma_t);
+    phi = WrapPi(phi_q + ScatteredAzimuthOffset(order, c_));
     theta_o = std::asin(std::clamp(2.0 * u[3] - 1.0, -1.0, 1.0));
   }
   sample->theta_o = theta_o;
@@ -159,39 +159,33 @@ double BcsdfPdf(const FurParams<double>& p, const BcsdfConfig& config, const Bcs
 
 std::array<double, kNumLobes> LobeAlbedos(const FurParams<double>& p, const BcsdfConfig& config,
                                           double theta_i, double h) {
-  const FiberCrossing<double> c = ComputeCrossing(p, config.has_medulla(), std::sin(theta_i),
-                                                  std::max(std::cos(theta_i), kMinCosTheta), h);
+  const BcsdfParams<double> params = PrepareBcsdfParams(p, config);
+  const double sin_i = std::sin(theta_i), cos_i = std::cos(theta_i);
+  const BcsdfVertex<double> vertex = PrepareBcsdfVertex(params, sin_i, cos_i, h);
   const double beta_n = p.beta_n() * kDegToRad;
   std::array<double, kNumLobes> albedo{};
   for (int lobe = 0; lobe < 3; ++lobe) {
     if (config.lobes & LobeBit(lobe)) {
-      albedo[lobe] = c.A[lobe] * WrappedGaussianMass(beta_n * std::sqrt(lobe + 1.0));
+      albedo[lobe] = vertex.c.A[lobe] * WrappedGaussianMass(beta_n * std::sqrt(lobe + 1.0));
     }
   }
-  if (!c.medulla_hit || !(config.lobes & kScatteredLobes)) return albedo;
-  // Scattered: A_s,p * exp(-kappa Lbar sigma_m_a') * F * integral of M_s cos(theta_o).
+  if (!vertex.scattered) return albedo;
+  // Scattered: A_s,p exp(-kappa Lbar sigma_m_a') / eta (the vertex's weight
+  // times cos(theta_i)) times F times the integral of CMz cos(theta_o).
+  // Midpoint rule in theta_o; CMz is smooth, 2048 nodes are far below 1e-6 error.
   const MedullaProfiles& medulla = *config.medulla;
-  double lbar = 0.0;
-  const double s_cn = c.sigma_ms * p.kappa();
-  medulla.EvalCN(s_cn, c.psi, p.g(), static_cast<const double*>(nullptr), 0,
-                 static_cast<double*>(nullptr), &lbar);
-  const double fraction = std::max(0.0, medulla.EvalFraction(s_cn, c.psi, p.g()));
-  const double s_cm = p.sigma_m_s() * p.kappa();
-  const double z_e = MedullaEntryZ(p.alpha() * kDegToRad, theta_i, c.eta);
-  // Midpoint rule in theta_o; M_s is smooth, 2048 nodes are far below 1e-6 error.
   constexpr int kNodes = 2048;
   double mass = 0.0;
   for (int k = 0; k < kNodes; ++k) {
     const double theta_o = -0.5 * kPi + (k + 0.5) * kPi / kNodes;
     const double cm =
-        medulla.EvalCMz(s_cm, z_e, p.g(), MedullaExitZ(theta_o, c.eta));
-    if (cm > 0.0) mass += cm / c.eta * std::cos(theta_o) * (kPi / kNodes);
+        medulla.EvalCMz(params.cmz, vertex.z_e, std::sin(theta_o) * params.inv_eta);
+    if (cm > 0.0) mass += cm * std::cos(theta_o) * (kPi / kNodes);
   }
-  const double absorption = std::exp(-p.kappa() * lbar * c.sigma_ma);
+  const double scattered =
+      std::max(0.0, vertex.cn.fraction()) * mass * std::max(cos_i, kMinCosTheta);
   for (int k = 0; k < 2; ++k) {
-    if (config.lobes & LobeBit(kLobeTTs + k)) {
-      albedo[kLobeTTs + k] = c.A_s[k] * absorption * fraction * mass;
-    }
+    if (config.lobes & LobeBit(kLobeTTs + k)) albedo[kLobeTTs + k] = vertex.weight_s[k] * scattered;
   }
   return albedo;
 }

@@ -419,11 +419,8 @@ std::vector<MedullaProfiles::CMzBlendTerm> MedullaProfiles::CMzBlend(double s, d
 }
 
 double MedullaProfiles::PhiControls(double s, double psi, double g, double* c) const {
-  const AxisWeights as = InterpolatingWeights(axes_[int(MedullaAxis::kSCN)], s);
-  const AxisWeights ap = InterpolatingWeights(axes_[int(MedullaAxis::kPsi)], psi);
-  const AxisWeights ag = InterpolatingWeights(axes_[int(MedullaAxis::kG)], g);
   Term terms[64];
-  const int n_terms = Contract3(as, ap, ag, settings_.n_psi + 2, StrideG(), false, terms);
+  const int n_terms = CNTerms(s, psi, g, false, terms);
   const int nb = settings_.n_phi;
   std::fill(c, c + nb, 0.0);
   for (int m = 0; m < n_terms; ++m) {

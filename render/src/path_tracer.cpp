@@ -90,8 +90,8 @@ void PathTracer::TracePath(const FurParams<double>& p, Rng& rng, double px, doub
   Eigen::Vector3d dir = camera_ray.dir;
   if (!hit) {
     // Camera rays that miss the groom see the background (not the lights).
-    if (background_ > 0.0) ops.push_back({{}, background_, PathOp::kEmit});
-    ops.push_back({{}, 0.0, PathOp::kPathEnd});
+    if (background_ > 0.0) ops.push_back(PathOp::Emit(background_));
+    ops.push_back(PathOp::PathEnd());
     return;
   }
 
@@ -105,6 +105,12 @@ void PathTracer::TracePath(const FurParams<double>& p, Rng& rng, double px, doub
     const float exit_t = float(settings_.exit_radii * hit->radius);
     // Light sampling's MIS weight and the continuation share one sampler.
     const BcsdfSampler sampler(p, config_, theta_i, h);
+    // The vertex is recorded before its first outgoing direction.
+    bool vertex_recorded = false;
+    const auto record_vertex = [&] {
+      if (!vertex_recorded) ops.push_back(PathOp::AtVertex(theta_i, h));
+      vertex_recorded = true;
+    };
 
     // Next-event estimation: one light, MIS against BCSDF sampling.
     if (light_selector_.size() > 0) {
@@ -118,12 +124,13 @@ void PathTracer::TracePath(const FurParams<double>& p, Rng& rng, double px, doub
         const float tfar = std::isinf(ls.distance) ? std::numeric_limits<float>::infinity()
                                                    : float(ls.distance * (1.0 - 1e-6));
         if (tfar > exit_t && !fibers_.Occluded(ToFloat(position), ToFloat(ls.wi), exit_t, tfar)) {
-          const BcsdfQuery q{theta_i, frame.Theta(ls.wi), frame.Phi(ls.wi), h};
+          const double theta_o = frame.Theta(ls.wi), phi = frame.Phi(ls.wi);
           double weight = 1.0;
-          if (!ls.is_delta) weight = PowerHeuristic(pmf * ls.pdf, sampler.Pdf(q.theta_o, q.phi));
+          if (!ls.is_delta) weight = PowerHeuristic(pmf * ls.pdf, sampler.Pdf(theta_o, phi));
           const double factor = ls.radiance * cos_i * weight / (pmf * ls.pdf);
           if (factor > 0.0) {
-            ops.push_back({q, factor, PathOp::kConnect});
+            record_vertex();
+            ops.push_back(PathOp::Connect(theta_o, phi, factor));
             ++counters->light_connections;
           }
         }
@@ -135,8 +142,8 @@ void PathTracer::TracePath(const FurParams<double>& p, Rng& rng, double px, doub
     const std::array<double, 4> u = {rng.Uniform(), rng.Uniform(), rng.Uniform(), rng.Uniform()};
     if (!sampler.Sample(u, &s)) break;
     ++counters->lobe_samples[s.lobe];
-    const BcsdfQuery q{theta_i, s.theta_o, s.phi, h};
-    ops.push_back({q, cos_i / s.pdf, PathOp::kContinue});
+    record_vertex();
+    ops.push_back(PathOp::Continue(s.theta_o, s.phi, cos_i / s.pdf));
     dir = frame.Direction(s.theta_o, s.phi).normalized();
 
     ++counters->continuation_rays;
@@ -150,11 +157,11 @@ void PathTracer::TracePath(const FurParams<double>& p, Rng& rng, double px, doub
       if (radiance <= 0.0) continue;
       const double weight =
           PowerHeuristic(s.pdf, light_selector_.Pmf(j) * LightPdf(light, position, dir));
-      ops.push_back({{}, radiance * weight, PathOp::kEmit});
+      ops.push_back(PathOp::Emit(radiance * weight));
       ++counters->emission_hits;
     }
   }
-  ops.push_back({{}, 0.0, PathOp::kPathEnd});
+  ops.push_back(PathOp::PathEnd());
 }
 
 }  // namespace hairceres

@@ -130,82 +130,175 @@ T LobeAzimuth(int p, const FiberCrossing<T>& c) {
   return 2.0 * p * c.gamma_t - 2.0 * c.gamma_i + p * kPi;
 }
 
-// The argument of CN for scattered lobe p (1 = TT^s, 2 = TRT^s): phi relative
-// to the refracted entry direction, after the internal reflection for p = 2.
+// The argument of CN for scattered lobe p (1 = TT^s, 2 = TRT^s) is
+// wrap(phi - offset): phi relative to the refracted entry direction, after
+// the internal reflection for p = 2.
 template <typename T>
-T ScatteredAzimuth(int p, double phi, const FiberCrossing<T>& c) {
-  return WrapPi(phi - p * kPi - (c.gamma_t - c.gamma_i) - 2.0 * (p - 1) * c.gamma_t);
+T ScatteredAzimuthOffset(int p, const FiberCrossing<T>& c) {
+  return p * kPi + (c.gamma_t - c.gamma_i) + 2.0 * (p - 1) * c.gamma_t;
 }
 
-// Internal (refracted) z-components of the tilted entry propagation direction
-// and of the exit direction, the arguments of CMz.
+// sin and cos of theta + delta from those of theta and delta.
 template <typename T>
-T MedullaEntryZ(const T& alpha_rad, double theta_i, const T& eta) {
-  using std::sin;
-  return -sin(theta_i - alpha_rad) / eta;
-}
-// The exit is not tilted (see MODEL.md): theta_o -> theta_o - alpha does not
-// map the sphere onto itself, and M_s would lose its normalisation by O(alpha).
-template <typename T>
-T MedullaExitZ(double theta_o, const T& eta) {
-  return std::sin(theta_o) / eta;
+void AddAngles(double sin_theta, double cos_theta, const T& sin_delta, const T& cos_delta,
+               T* sin_sum, T* cos_sum) {
+  *sin_sum = sin_delta * cos_theta + cos_delta * sin_theta;
+  *cos_sum = cos_delta * cos_theta - sin_delta * sin_theta;
 }
 
+// The BCSDF at one parameter vector: everything that depends on the
+// parameters alone, computed once for all the evaluations of a replay.
 template <typename T>
-BcsdfValue<T> EvaluateBcsdf(const FurParams<T>& p, const BcsdfQuery& q, const BcsdfConfig& config) {
+struct BcsdfParams {
+  FurParams<T> p;
+  BcsdfConfig config;
+  T inv_eta;
+  T sin_alpha, cos_alpha;               // alpha in radians
+  std::array<T, 3> sin_tilt, cos_tilt;  // of kTiltShift[lobe] * alpha
+  std::array<LongitudinalVariance<T>, 3> longitudinal;  // v_p
+  std::array<GaussianWidth<T>, 3> azimuthal;            // beta_n sqrt(p + 1)
+  MedullaProfiles::CMzSlice<T> cmz;  // at (sigma_m_s kappa, g), with the medulla
+};
+
+template <typename T>
+BcsdfParams<T> PrepareBcsdfParams(const FurParams<T>& p, const BcsdfConfig& config) {
   using std::cos;
-  using std::exp;
   using std::sin;
-  using std::sqrt;
-  BcsdfValue<T> out;
-  for (T& lobe : out.lobes) lobe = T(0.0);
-
-  const double sin_i = std::sin(q.theta_i);
-  const double cos_i = std::max(std::cos(q.theta_i), kMinCosTheta);
-  const double sin_o = std::sin(q.theta_o);
-  const double cos_o = std::cos(q.theta_o);
-  const FiberCrossing<T> c = ComputeCrossing(p, config.has_medulla(), sin_i, cos_i, q.h);
-
+  BcsdfParams<T> b;
+  b.p = p;
+  b.config = config;
+  b.inv_eta = 1.0 / p.eta();
   const T alpha = p.alpha() * kDegToRad;
+  b.sin_alpha = sin(alpha);
+  b.cos_alpha = cos(alpha);
   const T beta_m = p.beta_m() * kDegToRad;
   const T beta_n = p.beta_n() * kDegToRad;
   for (int lobe = 0; lobe < 3; ++lobe) {
-    if (!(config.lobes & LobeBit(lobe))) continue;
-    const T theta = q.theta_i + kTiltShift[lobe] * alpha;
-    const T M = Longitudinal(T(kVarianceScale[lobe] * beta_m * beta_m), sin(theta), cos(theta),
-                             sin_o, cos_o);
-    const T N = WrappedGaussian(q.phi - LobeAzimuth(lobe, c), T(beta_n * std::sqrt(lobe + 1.0)));
-    out.lobes[lobe] = M * c.A[lobe] * N;
+    const T tilt = kTiltShift[lobe] * alpha;
+    b.sin_tilt[lobe] = sin(tilt);
+    b.cos_tilt[lobe] = cos(tilt);
+    b.longitudinal[lobe] = PrepareLongitudinal(T(kVarianceScale[lobe] * beta_m * beta_m));
+    b.azimuthal[lobe] = PrepareGaussian(T(beta_n * std::sqrt(lobe + 1.0)));
+  }
+  if (config.has_medulla()) {
+    b.cmz = config.medulla->PrepareCMz(T(p.sigma_m_s() * p.kappa()), p.g());
+  }
+  return b;
+}
+
+// Internal (refracted) z-component of the tilted entry propagation direction,
+// CMz's z_e = -sin(theta_i - alpha) / eta. The exit is not tilted (see
+// MODEL.md): theta_o -> theta_o - alpha does not map the sphere onto itself,
+// and M_s would lose its normalisation by O(alpha); its z_s is
+// sin(theta_o) / eta.
+template <typename T>
+T MedullaEntryZ(const BcsdfParams<T>& b, double sin_theta_i, double cos_theta_i) {
+  T sin_entry, cos_entry;
+  AddAngles(sin_theta_i, cos_theta_i, T(-b.sin_alpha), b.cos_alpha, &sin_entry, &cos_entry);
+  return -sin_entry * b.inv_eta;
+}
+
+// The BCSDF at one fibre vertex (theta_i, h), given by sin and cos theta_i:
+// what all the directions omega_o evaluated there share.
+template <typename T>
+struct BcsdfVertex {
+  const BcsdfParams<T>* params = nullptr;
+  FiberCrossing<T> c;
+  // Unscattered lobes: M's factors of the tilted incidence, A_p / cos(theta_i)
+  // and the azimuthal centre Phi_p.
+  std::array<LongitudinalIncidence<T>, 3> longitudinal;
+  std::array<T, 3> weight, azimuth;
+  // Scattered lobes, when the medulla is hit: A_s,p exp(-kappa Lbar sigma_m_a')
+  // / (eta cos(theta_i)) (the 1 / eta of M_s included), CN's azimuth offsets,
+  // CMz's entry z_e, and CN's slice at (s_cn, psi, g).
+  bool scattered = false;
+  std::array<T, 2> weight_s, azimuth_s;
+  T z_e;
+  MedullaProfiles::CNSlice<T> cn;
+};
+
+template <typename T>
+BcsdfVertex<T> PrepareBcsdfVertex(const BcsdfParams<T>& b, double sin_theta_i,
+                                  double cos_theta_i, double h) {
+  using std::exp;
+  BcsdfVertex<T> v;
+  v.params = &b;
+  const FurParams<T>& p = b.p;
+  const double cos_i = std::max(cos_theta_i, kMinCosTheta);
+  const double inv_cos_i = 1.0 / cos_i;
+  v.c = ComputeCrossing(p, b.config.has_medulla(), sin_theta_i, cos_i, h);
+  for (int lobe = 0; lobe < 3; ++lobe) {
+    if (!(b.config.lobes & LobeBit(lobe))) continue;
+    T sin_tilted, cos_tilted;
+    AddAngles(sin_theta_i, cos_theta_i, b.sin_tilt[lobe], b.cos_tilt[lobe], &sin_tilted,
+              &cos_tilted);
+    v.longitudinal[lobe] = PrepareLongitudinal(b.longitudinal[lobe], sin_tilted, cos_tilted);
+    v.weight[lobe] = v.c.A[lobe] * inv_cos_i;
+    v.azimuth[lobe] = LobeAzimuth(lobe, v.c);
+  }
+  v.scattered = v.c.medulla_hit && (b.config.lobes & kScatteredLobes);
+  if (v.scattered) {
+    const MedullaProfiles& medulla = *b.config.medulla;
+    const T& kappa = p.kappa();
+    medulla.PrepareCN(T(v.c.sigma_ms * kappa), v.c.psi, p.g(), &v.cn);
+    const T absorption = exp(-kappa * medulla.EvalLbar(v.cn) * v.c.sigma_ma);
+    const T common = absorption * b.inv_eta * inv_cos_i;
+    for (int k = 0; k < 2; ++k) {
+      v.weight_s[k] = v.c.A_s[k] * common;
+      v.azimuth_s[k] = ScatteredAzimuthOffset(k + 1, v.c);
+    }
+    v.z_e = MedullaEntryZ(b, sin_theta_i, cos_theta_i);
+  }
+  return v;
+}
+
+// The BCSDF at a vertex toward omega_o = (theta_o, phi), given by sin and cos
+// theta_o.
+template <typename T>
+BcsdfValue<T> EvaluateBcsdf(const BcsdfVertex<T>& v, double sin_theta_o, double cos_theta_o,
+                            double phi) {
+  const BcsdfParams<T>& b = *v.params;
+  BcsdfValue<T> out;
+  for (T& lobe : out.lobes) lobe = T(0.0);
+
+  for (int lobe = 0; lobe < 3; ++lobe) {
+    if (!(b.config.lobes & LobeBit(lobe))) continue;
+    const T M = Longitudinal(v.longitudinal[lobe], sin_theta_o, cos_theta_o);
+    if (ScalarPart(M) == 0.0) continue;  // then so are its value and derivatives
+    const T N = WrappedGaussian(phi - v.azimuth[lobe], b.azimuthal[lobe]);
+    out.lobes[lobe] = M * v.weight[lobe] * N;
   }
 
-  if (c.medulla_hit && (config.lobes & kScatteredLobes)) {
-    const T& kappa = p.kappa();
-    const T s_cn = c.sigma_ms * kappa;
-    const std::array<T, 2> phi_q = {ScatteredAzimuth(1, q.phi, c), ScatteredAzimuth(2, q.phi, c)};
-    std::array<T, 2> cn;
-    T lbar;
-    config.medulla->EvalCN(s_cn, c.psi, p.g(), phi_q.data(), 2, cn.data(), &lbar);
-    // M_s: CMz over the internal exit z = sin(theta_o) / eta; the change of
-    // variable to the cos(theta_o) d theta_o measure is 1 / eta.
-    const T cm = config.medulla->EvalCMz(T(p.sigma_m_s() * kappa),
-                                         MedullaEntryZ(alpha, q.theta_i, c.eta), p.g(),
-                                         MedullaExitZ(q.theta_o, c.eta));
-    const T M_s = ScalarPart(cm) > 0.0 ? cm / c.eta : T(0.0);
-    const T medulla_absorption = exp(-kappa * lbar * c.sigma_ma);
-    for (int k = 0; k < 2; ++k) {
-      if (!(config.lobes & LobeBit(kLobeTTs + k))) continue;
-      // The interpolating spline may undershoot 0 near steep features: clamp.
-      if (ScalarPart(cn[k]) <= 0.0) continue;
-      out.lobes[kLobeTTs + k] = M_s * c.A_s[k] * medulla_absorption * cn[k];
+  if (v.scattered) {
+    const MedullaProfiles& medulla = *b.config.medulla;
+    // M_s = CMz / eta over the internal exit z = sin(theta_o) / eta (the 1 / eta
+    // is the change of variable to the cos(theta_o) d theta_o measure).
+    const T cm = medulla.EvalCMz(b.cmz, v.z_e, T(sin_theta_o * b.inv_eta));
+    if (ScalarPart(cm) > 0.0) {
+      const std::array<T, 2> phi_q = {WrapPi(phi - v.azimuth_s[0]), WrapPi(phi - v.azimuth_s[1])};
+      std::array<T, 2> cn;
+      medulla.EvalCN(v.cn, phi_q.data(), 2, cn.data());
+      for (int k = 0; k < 2; ++k) {
+        if (!(b.config.lobes & LobeBit(kLobeTTs + k))) continue;
+        // The interpolating spline may undershoot 0 near steep features: clamp.
+        if (ScalarPart(cn[k]) <= 0.0) continue;
+        out.lobes[kLobeTTs + k] = cm * v.weight_s[k] * cn[k];
+      }
     }
   }
 
   out.total = T(0.0);
-  for (T& lobe : out.lobes) {
-    lobe = lobe / cos_i;
-    out.total = out.total + lobe;
-  }
+  for (const T& lobe : out.lobes) out.total = out.total + lobe;
   return out;
+}
+
+// One evaluation at its own parameters and vertex.
+template <typename T>
+BcsdfValue<T> EvaluateBcsdf(const FurParams<T>& p, const BcsdfQuery& q, const BcsdfConfig& config) {
+  const BcsdfParams<T> params = PrepareBcsdfParams(p, config);
+  const BcsdfVertex<T> vertex =
+      PrepareBcsdfVertex(params, std::sin(q.theta_i), std::cos(q.theta_i), q.h);
+  return EvaluateBcsdf(vertex, std::sin(q.theta_o), std::cos(q.theta_o), q.phi);
 }
 
 // The albedo of each lobe at (theta_i, h): the integral over the sphere of

@@ -66,6 +66,7 @@ template <typename T>
 T LogI0Impl(const T& x_in) {
   using std::abs;
   using std::log;
+  using std::sqrt;
   const T x = abs(x_in);  // I0 is even; its log has zero slope at 0.
   if (ScalarPart(x) <= 12.0) {
     // sum_k (x^2 / 4)^k / (k!)^2 by Horner's rule in q = x^2 / 4.
@@ -90,7 +91,7 @@ T LogI0Impl(const T& x_in) {
   const T inv = 1.0 / x;
   T sum(kAsymptotic[10]);
   for (int k = 9; k >= 0; --k) sum = sum * inv + kAsymptotic[k];
-  return x - 0.5 * log(kTwoPi * x) + log(sum);
+  return x + log(sum / sqrt(kTwoPi * x));  // one log, not two
 }
 
 inline double LogI0(double x) { return LogI0Impl(x); }
@@ -108,36 +109,91 @@ ceres::Jet<double, N> LogI0(const ceres::Jet<double, N>& x) {
 // Bessel function nor loses precision. Normalised over theta_o in the measure
 // cos(theta_o) d theta_o. |cos theta_i| lets a tilted theta_i leave
 // [-pi/2, pi/2].
-template <typename T, typename U>
-T Longitudinal(const T& v, const T& sin_i, const T& cos_i, const U& sin_o, const U& cos_o) {
-  using std::abs;
-  using std::exp;
+//
+// In two stages, since v depends on the parameters alone and theta_i on the
+// fibre vertex: the normalisation of v, then the incidence's factors, then M
+// at each theta_o.
+template <typename T>
+struct LongitudinalVariance {
+  T inv_v;     // 1 / v
+  T log_norm;  // log of M's normalisation: -log(v) - 1/v - log(1 - e^{-2/v})
+};
+
+template <typename T>
+LongitudinalVariance<T> PrepareLongitudinal(const T& v) {
   using std::log;
   using std::log1p;
   const T inv_v = 1.0 / v;
-  const T log_norm = -log(v) - inv_v - log1p(-ExpOrZero(-2.0 * inv_v));
-  return ExpOrZero(log_norm - sin_i * sin_o * inv_v + LogI0(abs(cos_i) * cos_o * inv_v));
+  return {inv_v, -log(v) - inv_v - log1p(-ExpOrZero(-2.0 * inv_v))};
+}
+
+// M's factors of the (tilted) incidence: sin(theta_i) / v and |cos(theta_i)| / v.
+template <typename T>
+struct LongitudinalIncidence {
+  T log_norm, sin_over_v, cos_over_v;
+};
+
+template <typename T>
+LongitudinalIncidence<T> PrepareLongitudinal(const LongitudinalVariance<T>& variance,
+                                             const T& sin_i, const T& cos_i) {
+  using std::abs;
+  return {variance.log_norm, sin_i * variance.inv_v, abs(cos_i) * variance.inv_v};
+}
+
+template <typename T>
+T Longitudinal(const LongitudinalIncidence<T>& m, double sin_o, double cos_o) {
+  const T bessel_argument = m.cos_over_v * cos_o;
+  const T exponent = m.log_norm - m.sin_over_v * sin_o;
+  // log I0(x) <= |x|: skip the Bessel function where even that bound leaves M
+  // below ExpOrZero's cut (the far side of narrow lobes, most evaluations).
+  if (ScalarPart(exponent) + std::abs(ScalarPart(bessel_argument)) < -701.0) return T(0.0);
+  return ExpOrZero(exponent + LogI0(bessel_argument));
+}
+
+template <typename T>
+T Longitudinal(const T& v, const T& sin_i, const T& cos_i, double sin_o, double cos_o) {
+  return Longitudinal(PrepareLongitudinal(PrepareLongitudinal(v), sin_i, cos_i), sin_o, cos_o);
+}
+
+// A Gaussian's standard deviation b with its normalisation constants.
+template <typename T>
+struct GaussianWidth {
+  T norm;         // 1 / (sqrt(2 pi) b)
+  T inv_two_var;  // 1 / (2 b^2)
+};
+
+template <typename T>
+GaussianWidth<T> PrepareGaussian(const T& b) {
+  return {kInvSqrtTwoPi / b, 1.0 / (2.0 * b * b)};
 }
 
 // Gaussian of standard deviation b, unit mass.
 template <typename T>
-T Gaussian(const T& x, const T& b) {
-  return kInvSqrtTwoPi / b * ExpOrZero(-(x * x) / (2.0 * b * b));
+T Gaussian(const T& x, const GaussianWidth<T>& b) {
+  return b.norm * ExpOrZero(-(x * x) * b.inv_two_var);
 }
 
 // The azimuthal lobe of the spec: a Gaussian wrapped with three images, with
 // the offset d first wrapped into [-pi, pi].
 template <typename T>
-T WrappedGaussian(const T& d, const T& b) {
+T WrappedGaussian(const T& d, const GaussianWidth<T>& b) {
   const T dw = WrapPi(d);
-  // The image on the far side (at distance 2 pi + |dw|) is skipped when it is
-  // below e^-40 of the central term: invisible in double precision.
-  const double x = std::abs(ScalarPart(dw)), bb = ScalarPart(b);
-  const double far_gap = ((2.0 * kPi + x) * (2.0 * kPi + x) - x * x) / (2.0 * bb * bb);
-  const T near_image = ScalarPart(dw) >= 0.0 ? Gaussian(dw - kTwoPi, b) : Gaussian(dw + kTwoPi, b);
-  if (far_gap > 40.0) return Gaussian(dw, b) + near_image;
-  const T far_image = ScalarPart(dw) >= 0.0 ? Gaussian(dw + kTwoPi, b) : Gaussian(dw - kTwoPi, b);
-  return Gaussian(dw, b) + near_image + far_image;
+  // An image (at distance 2 pi -+ |dw|) is skipped when it is below e^-40 of
+  // the central term: invisible in double precision. Its log-ratio to the
+  // central term is ((2 pi -+ x)^2 - x^2) / (2 b^2) = 4 pi (pi -+ x) / (2 b^2).
+  const double x = std::abs(ScalarPart(dw)), inv_two_var = ScalarPart(b.inv_two_var);
+  const double near_gap = 4.0 * kPi * (kPi - x) * inv_two_var;
+  const double far_gap = 4.0 * kPi * (kPi + x) * inv_two_var;
+  const double toward = ScalarPart(dw) >= 0.0 ? -kTwoPi : kTwoPi;  // the near image's shift
+  T sum = Gaussian(dw, b);
+  if (near_gap <= 40.0) sum = sum + Gaussian(dw + toward, b);
+  if (far_gap <= 40.0) sum = sum + Gaussian(dw - toward, b);
+  return sum;
+}
+
+template <typename T>
+T WrappedGaussian(const T& d, const T& b) {
+  return WrappedGaussian(d, PrepareGaussian(b));
 }
 
 // Mass of WrappedGaussian over [-pi, pi]: the normal mass within 3 pi.

@@ -200,6 +200,25 @@ class MedullaProfiles {
               T* lbar_out) const;
   template <typename T>
   T EvalCMz(const T& s, const T& z_e, const T& g, const T& z_s) const;
+
+  // The same lookups in two stages, for many queries that share arguments: a
+  // slice holds the basis weights of the shared axes. CN at a fibre vertex
+  // (s, psi, g) for all its azimuths; CMz at the parameters (s, g) for all
+  // (z_e, z_s). EvalCN and EvalCMz above are these two stages in one.
+  template <typename T>
+  class CNSlice;
+  template <typename T>
+  class CMzSlice;
+  template <typename T>
+  void PrepareCN(const T& s, const T& psi, const T& g, CNSlice<T>* slice) const;
+  template <typename T>
+  void EvalCN(const CNSlice<T>& slice, const T* phi, int n_phi, T* cn_out) const;
+  template <typename T>
+  T EvalLbar(const CNSlice<T>& slice) const;
+  template <typename T>
+  CMzSlice<T> PrepareCMz(const T& s, const T& g) const;
+  template <typename T>
+  T EvalCMz(const CMzSlice<T>& slice, const T& z_e, const T& z_s) const;
   // CMz at (s, z_e, g) is sum_k weight_k P_k(u_k(z_s)) du_k/dz_s: the
   // contributing (s, g) nodes with their weights (summing to 1) and centres
   // a_k = h_k z_e (z_e clamped into the range), u_k = (z_s - a_k) / (1 - a_k z_s).
@@ -248,10 +267,11 @@ class MedullaProfiles {
     double dw[4] = {0, 0, 0, 0};
   };
   // One term of the (s, psi|z_e, g) contraction: a row offset and its weight
-  // with the weight's three partial derivatives.
+  // with the weight's three partial derivatives (set only with derivatives).
+  // Not initialised by default: arrays of 64 are filled per query.
   struct Term {
-    int row = 0;
-    double w = 0, ws = 0, wp = 0, wg = 0;
+    int row;
+    double w, ws, wp, wg;
   };
 
   // The map from a query variable x to the local coordinate u of its axis:
@@ -302,6 +322,8 @@ class MedullaProfiles {
   static inline int Contract3(const AxisWeights& a0, const AxisWeights& a1,
                               const AxisWeights& a2, int n1, int n2, bool with_derivatives,
                               Term* terms);
+  // The terms of CN's (s, psi, g) contraction (64, or 16 for a one-node g axis).
+  inline int CNTerms(double s, double psi, double g, bool with_derivatives, Term* terms) const;
   inline void PeriodicPhiWeights(double phi, int idx[4], double w[4], double dw[4]) const;
   // The n_phi control values at (s, psi, g), clamped to >= 0; returns their sum.
   double PhiControls(double s, double psi, double g, double* c) const;
@@ -323,6 +345,27 @@ class MedullaProfiles {
   std::vector<double> cm_;    // [n_s_cm][n_ze + 2][ng][n_zs + 4]
   // gc = n_g + 2, or 1 if the g axis is constant; ng = NumG().
   std::vector<double> cm_centre_;  // [n_s_cm][ng]: centre strength h per node
+};
+
+template <typename T>
+class MedullaProfiles::CNSlice {
+ public:
+  // F = EvalFraction(s, psi, g).
+  const T& fraction() const { return fraction_; }
+
+ private:
+  friend class MedullaProfiles;
+  T s_, psi_, g_, fraction_;
+  int n_terms_ = 0;
+  Term terms_[64];
+};
+
+template <typename T>
+class MedullaProfiles::CMzSlice {
+ private:
+  friend class MedullaProfiles;
+  T s_, g_;
+  AxisWeights as_, ag_;
 };
 
 // ---------------------------------------------------------------------------
@@ -473,18 +516,32 @@ T MedullaProfiles::EvalFraction(const T& s, const T& psi, const T& /*g*/) const 
   return -expm1(-2.0 * s_c * cos(psi_c));
 }
 
-template <typename T>
-void MedullaProfiles::EvalCN(const T& s, const T& psi, const T& g, const T* phi, int n_phi,
-                             T* cn_out, T* lbar_out) const {
-  constexpr bool kJet = IsJet<T>::value;
-  const AxisWeights as = InterpolatingWeights(axes_[int(MedullaAxis::kSCN)], ScalarPart(s));
-  const AxisWeights ap = InterpolatingWeights(axes_[int(MedullaAxis::kPsi)], ScalarPart(psi));
-  const AxisWeights ag = InterpolatingWeights(axes_[int(MedullaAxis::kG)], ScalarPart(g));
-  Term terms[64];
-  const int n_terms = Contract3(as, ap, ag, settings_.n_psi + 2, StrideG(), kJet, terms);
+int MedullaProfiles::CNTerms(double s, double psi, double g, bool with_derivatives,
+                             Term* terms) const {
+  const AxisWeights as = InterpolatingWeights(axes_[int(MedullaAxis::kSCN)], s);
+  const AxisWeights ap = InterpolatingWeights(axes_[int(MedullaAxis::kPsi)], psi);
+  const AxisWeights ag = InterpolatingWeights(axes_[int(MedullaAxis::kG)], g);
+  const int n_terms = Contract3(as, ap, ag, settings_.n_psi + 2, StrideG(), with_derivatives, terms);
   DCHECK_EQ(n_terms % 4, 0);
+  return n_terms;
+}
+
+template <typename T>
+void MedullaProfiles::PrepareCN(const T& s, const T& psi, const T& g, CNSlice<T>* slice) const {
+  slice->n_terms_ = CNTerms(ScalarPart(s), ScalarPart(psi), ScalarPart(g), IsJet<T>::value,
+                            slice->terms_);
+  slice->s_ = s;
+  slice->psi_ = psi;
+  slice->g_ = g;
+  slice->fraction_ = EvalFraction(s, psi, g);
+}
+
+template <typename T>
+void MedullaProfiles::EvalCN(const CNSlice<T>& slice, const T* phi, int n_phi, T* cn_out) const {
+  constexpr bool kJet = IsJet<T>::value;
+  const Term* terms = slice.terms_;
+  const int n_terms = slice.n_terms_;
   const int nb = settings_.n_phi;
-  const T fraction = n_phi > 0 ? EvalFraction(s, psi, g) : T(0.0);
   for (int q = 0; q < n_phi; ++q) {
     int idx[4];
     double w[4], dw[4];
@@ -511,36 +568,64 @@ void MedullaProfiles::EvalCN(const T& s, const T& psi, const T& g, const T* phi,
     }
     auto sum4 = [](const double* x) { return (x[0] + x[1]) + (x[2] + x[3]); };
     const double partials[4] = {sum4(vs), sum4(vp), sum4(vg), sum4(vphi)};
-    const T* args[4] = {&s, &psi, &g, &phi[q]};
-    cn_out[q] = fraction * Compose<T>(sum4(v), partials, args, 4);
-  }
-  if (lbar_out != nullptr) {
-    double v[4] = {0, 0, 0, 0}, vs[4] = {0, 0, 0, 0}, vp[4] = {0, 0, 0, 0};
-    double vg[4] = {0, 0, 0, 0};
-    for (int m = 0; m < n_terms; m += 4) {
-      for (int a = 0; a < 4; ++a) {
-        const Term& term = terms[m + a];
-        const double c = lbar_[term.row];
-        v[a] += term.w * c;
-        if constexpr (kJet) {
-          vs[a] += term.ws * c;
-          vp[a] += term.wp * c;
-          vg[a] += term.wg * c;
-        }
-      }
-    }
-    auto sum4 = [](const double* x) { return (x[0] + x[1]) + (x[2] + x[3]); };
-    const double partials[3] = {sum4(vs), sum4(vp), sum4(vg)};
-    const T* args[3] = {&s, &psi, &g};
-    *lbar_out = Compose<T>(sum4(v), partials, args, 3);
+    const T* args[4] = {&slice.s_, &slice.psi_, &slice.g_, &phi[q]};
+    cn_out[q] = slice.fraction_ * Compose<T>(sum4(v), partials, args, 4);
   }
 }
 
 template <typename T>
-T MedullaProfiles::EvalCMz(const T& s, const T& z_e, const T& g, const T& z_s) const {
+T MedullaProfiles::EvalLbar(const CNSlice<T>& slice) const {
   constexpr bool kJet = IsJet<T>::value;
-  const AxisWeights as = LocalCubicWeights(axes_[int(MedullaAxis::kSCM)], ScalarPart(s));
-  const AxisWeights ag = LocalCubicWeights(axes_[int(MedullaAxis::kG)], ScalarPart(g));
+  const Term* terms = slice.terms_;
+  double v[4] = {0, 0, 0, 0}, vs[4] = {0, 0, 0, 0}, vp[4] = {0, 0, 0, 0};
+  double vg[4] = {0, 0, 0, 0};
+  for (int m = 0; m < slice.n_terms_; m += 4) {
+    for (int a = 0; a < 4; ++a) {
+      const Term& term = terms[m + a];
+      const double c = lbar_[term.row];
+      v[a] += term.w * c;
+      if constexpr (kJet) {
+        vs[a] += term.ws * c;
+        vp[a] += term.wp * c;
+        vg[a] += term.wg * c;
+      }
+    }
+  }
+  auto sum4 = [](const double* x) { return (x[0] + x[1]) + (x[2] + x[3]); };
+  const double partials[3] = {sum4(vs), sum4(vp), sum4(vg)};
+  const T* args[3] = {&slice.s_, &slice.psi_, &slice.g_};
+  return Compose<T>(sum4(v), partials, args, 3);
+}
+
+template <typename T>
+void MedullaProfiles::EvalCN(const T& s, const T& psi, const T& g, const T* phi, int n_phi,
+                             T* cn_out, T* lbar_out) const {
+  CNSlice<T> slice;
+  PrepareCN(s, psi, g, &slice);
+  EvalCN(slice, phi, n_phi, cn_out);
+  if (lbar_out != nullptr) *lbar_out = EvalLbar(slice);
+}
+
+template <typename T>
+MedullaProfiles::CMzSlice<T> MedullaProfiles::PrepareCMz(const T& s, const T& g) const {
+  CMzSlice<T> slice;
+  slice.s_ = s;
+  slice.g_ = g;
+  slice.as_ = LocalCubicWeights(axes_[int(MedullaAxis::kSCM)], ScalarPart(s));
+  slice.ag_ = LocalCubicWeights(axes_[int(MedullaAxis::kG)], ScalarPart(g));
+  return slice;
+}
+
+template <typename T>
+T MedullaProfiles::EvalCMz(const T& s, const T& z_e, const T& g, const T& z_s) const {
+  return EvalCMz(PrepareCMz(s, g), z_e, z_s);
+}
+
+template <typename T>
+T MedullaProfiles::EvalCMz(const CMzSlice<T>& slice, const T& z_e, const T& z_s) const {
+  constexpr bool kJet = IsJet<T>::value;
+  const AxisWeights& as = slice.as_;
+  const AxisWeights& ag = slice.ag_;
   const AxisWeights az = InterpolatingWeights(axes_[int(MedullaAxis::kZe)], ScalarPart(z_e));
   // z_e as the centres see it (clamped like the z_e axis), z_s clamped to
   // [-1, 1]; zero derivatives outside.
@@ -630,7 +715,7 @@ T MedullaProfiles::EvalCMz(const T& s, const T& z_e, const T& g, const T& z_s) c
     }
   }
   const double partials[4] = {d_s, d_ze, d_g, d_zs};
-  const T* args[4] = {&s, &z_e, &g, &z_s};
+  const T* args[4] = {&slice.s_, &z_e, &slice.g_, &z_s};
   return Compose<T>(val, partials, args, 4);
 }
 
