@@ -22,7 +22,7 @@ namespace {
 constexpr char kMagic[8] = {'H', 'C', 'M', 'E', 'D', 'U', 'L', 'A'};
 // Bump when the file layout, the meaning of the tables or the simulation
 // changes (the file name hashes it with the settings and range).
-constexpr uint32_t kCacheFormatVersion = 3;
+constexpr uint32_t kCacheFormatVersion = 4;
 constexpr uint64_t kTableCN = 0;
 constexpr uint64_t kTableCM = 1;
 // CMz axes: s uniform in log(1 + s / kCMzSScale), z_e in atanh(z_e) + kZeLinear z_e.
@@ -321,7 +321,7 @@ void MedullaProfiles::AllocateTables() {
   set(MedullaAxis::kG, AxisMap::kAtanh, NumG(), range_.g_lo, range_.g_hi);
   const size_t gc = NumG() == 1 ? 1 : NumG() + 2;
   lbar_.assign(static_cast<size_t>(st.n_s_cn + 2) * (st.n_psi + 2) * gc, 0.0);
-  cn_.assign(lbar_.size() * st.n_phi, 0.0);
+  cn_.assign(lbar_.size() * CNRowStride(), 0.0);
   cm_.assign(static_cast<size_t>(st.n_s_cm) * (st.n_ze + 2) * NumG() * (st.n_zs + 4), 0.0);
   const std::vector<double> s_nodes = Nodes(MedullaAxis::kSCM), g_nodes = Nodes(MedullaAxis::kG);
   cm_centre_.assign(static_cast<size_t>(st.n_s_cm) * NumG(), 0.0);
@@ -424,7 +424,7 @@ double MedullaProfiles::PhiControls(double s, double psi, double g, double* c) c
   const int nb = settings_.n_phi;
   std::fill(c, c + nb, 0.0);
   for (int m = 0; m < n_terms; ++m) {
-    const double* row = cn_.data() + static_cast<size_t>(terms[m].row) * nb;
+    const double* row = cn_.data() + static_cast<size_t>(terms[m].row) * CNRowStride() + 2;
     for (int l = 0; l < nb; ++l) c[l] += terms[m].w * row[l];
   }
   double sum = 0.0;
@@ -437,9 +437,9 @@ double MedullaProfiles::PhiControls(double s, double psi, double g, double* c) c
 
 double MedullaProfiles::PdfFromControls(const double* c, double sum, double phi) const {
   if (!(sum > 0.0)) return 1.0 / (2.0 * M_PI);
-  int idx[4];
+  int idx[4], first;
   double w[4], dw[4];
-  PeriodicPhiWeights(phi, idx, w, dw);
+  PeriodicPhiWeights(phi, idx, &first, w, dw);
   double v = 0.0;
   for (int k = 0; k < 4; ++k) v += c[idx[k]] * w[k];
   return v / (sum * (2.0 * M_PI / settings_.n_phi));
@@ -597,7 +597,14 @@ MedullaProfiles MedullaProfiles::Build(const MedullaSettings& settings,
       }
 
   // Spline coefficients.
-  p.cn_ = PrefilterAxes012(cn_nodes, {st.n_s_cn, st.n_psi, ng, nb});
+  const std::vector<double> cn_inner = PrefilterAxes012(cn_nodes, {st.n_s_cn, st.n_psi, ng, nb});
+  // phi: two periodic ghosts each side, so that any 4 neighbours are contiguous.
+  CHECK_EQ(cn_inner.size() / nb * p.CNRowStride(), p.cn_.size());
+  for (size_t r = 0; r < cn_inner.size() / nb; ++r) {
+    const double* in = cn_inner.data() + r * nb;
+    double* out = p.cn_.data() + r * p.CNRowStride();
+    for (int l = -2; l < nb + 2; ++l) out[l + 2] = in[(l + nb) % nb];
+  }
   p.lbar_ = PrefilterAxes012(lbar_nodes, {st.n_s_cn, st.n_psi, ng, 1});
   // CMz: interpolating in z_e only (s and g are interpolated locally, node by
   // node, each in its own exit coordinate).

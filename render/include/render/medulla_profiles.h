@@ -83,6 +83,8 @@
 #include <type_traits>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "ceres/jet.h"
 #include "glog/logging.h"
 #include "render/cubic_bspline.h"
@@ -324,7 +326,12 @@ class MedullaProfiles {
                               Term* terms);
   // The terms of CN's (s, psi, g) contraction (64, or 16 for a one-node g axis).
   inline int CNTerms(double s, double psi, double g, bool with_derivatives, Term* terms) const;
-  inline void PeriodicPhiWeights(double phi, int idx[4], double w[4], double dw[4]) const;
+  // The 4 phi control points at phi: their indices l (wrapped into [0, n_phi)),
+  // the storage index in a cn_ row of the first (rows hold two periodic ghosts
+  // each side: l at l + 2, so the 4 are contiguous), their weights and slopes.
+  inline void PeriodicPhiWeights(double phi, int idx[4], int* first, double w[4],
+                                 double dw[4]) const;
+  int CNRowStride() const { return settings_.n_phi + 4; }
   // The n_phi control values at (s, psi, g), clamped to >= 0; returns their sum.
   double PhiControls(double s, double psi, double g, double* c) const;
   double PdfFromControls(const double* c, double sum, double phi) const;
@@ -340,7 +347,7 @@ class MedullaProfiles {
   AxisMap axes_[5];  // indexed by MedullaAxis
   double build_seconds_ = 0.0;
   // Spline coefficients, ghost points included, last index fastest:
-  std::vector<double> cn_;    // [n_s_cn + 2][n_psi + 2][gc][n_phi]
+  std::vector<double> cn_;    // [n_s_cn + 2][n_psi + 2][gc][n_phi + 4]
   std::vector<double> lbar_;  // [n_s_cn + 2][n_psi + 2][gc]
   std::vector<double> cm_;    // [n_s_cm][n_ze + 2][ng][n_zs + 4]
   // gc = n_g + 2, or 1 if the g axis is constant; ng = NumG().
@@ -364,8 +371,18 @@ template <typename T>
 class MedullaProfiles::CMzSlice {
  private:
   friend class MedullaProfiles;
+  // A contributing (s, g) node: its offset in cm_ (at z_e coefficient 0, u
+  // storage 0), its centre strength as an index 0, 1, 2 for h = -1, 0, 1, its
+  // weight and the weight's derivatives in s and g.
+  struct Node {
+    size_t offset;
+    int centre;
+    double w, ws, wg;
+  };
   T s_, g_;
-  AxisWeights as_, ag_;
+  int n_nodes_ = 0;
+  Node nodes_[16];
+  bool has_centre_[3] = {false, false, false};
 };
 
 // ---------------------------------------------------------------------------
@@ -485,7 +502,7 @@ int MedullaProfiles::Contract3(const AxisWeights& a0, const AxisWeights& a1,
   return m;
 }
 
-void MedullaProfiles::PeriodicPhiWeights(double phi, int idx[4], double w[4],
+void MedullaProfiles::PeriodicPhiWeights(double phi, int idx[4], int* first, double w[4],
                                          double dw[4]) const {
   const int n = settings_.n_phi;
   const double inv_dphi = n / (2.0 * M_PI);
@@ -498,6 +515,7 @@ void MedullaProfiles::PeriodicPhiWeights(double phi, int idx[4], double w[4],
   const double t = u - i;
   CubicBSplineWeights(t, w);
   CubicBSplineDerivativeWeights(t, dw);
+  *first = i + 1;  // control point i - 1 at storage i + 1
   for (int k = 0; k < 4; ++k) {
     int l = i - 1 + k;
     if (l < 0) l += n;
@@ -539,37 +557,48 @@ void MedullaProfiles::PrepareCN(const T& s, const T& psi, const T& g, CNSlice<T>
 template <typename T>
 void MedullaProfiles::EvalCN(const CNSlice<T>& slice, const T* phi, int n_phi, T* cn_out) const {
   constexpr bool kJet = IsJet<T>::value;
+  using Patch = Eigen::Array4d;  // 4 phi control points: two SSE2 packets
+  // Azimuths per pass over the terms: two share the loads of the terms for
+  // values; a Jet's four accumulators per azimuth would not fit the registers.
+  constexpr int kChunk = kJet ? 1 : 2;
   const Term* terms = slice.terms_;
   const int n_terms = slice.n_terms_;
-  const int nb = settings_.n_phi;
-  for (int q = 0; q < n_phi; ++q) {
-    int idx[4];
-    double w[4], dw[4];
-    PeriodicPhiWeights(ScalarPart(phi[q]), idx, w, dw);
-    // Four interleaved accumulators (n_terms is a multiple of 4): the sums
-    // are latency bound otherwise.
-    double v[4] = {0, 0, 0, 0}, vs[4] = {0, 0, 0, 0}, vp[4] = {0, 0, 0, 0};
-    double vg[4] = {0, 0, 0, 0}, vphi[4] = {0, 0, 0, 0};
-    for (int m = 0; m < n_terms; m += 4) {
-      for (int a = 0; a < 4; ++a) {
-        const Term& term = terms[m + a];
-        const double* row = cn_.data() + static_cast<size_t>(term.row) * nb;
-        const double c0 = row[idx[0]], c1 = row[idx[1]], c2 = row[idx[2]], c3 = row[idx[3]];
-        const double r0 = c0 * w[0] + c1 * w[1] + c2 * w[2] + c3 * w[3];
-        v[a] += term.w * r0;
+  const size_t stride = CNRowStride();
+  for (int q0 = 0; q0 < n_phi; q0 += kChunk) {
+    const int n = n_phi - q0 < kChunk ? n_phi - q0 : kChunk;
+    const double* rows[kChunk];
+    Patch w[kChunk], dw[kChunk];
+    Patch v[kChunk], vs[kChunk], vp[kChunk], vg[kChunk];
+    for (int c = 0; c < kChunk; ++c) {
+      // A short chunk repeats its last azimuth (and discards it).
+      int idx[4], first;
+      PeriodicPhiWeights(ScalarPart(phi[q0 + (c < n ? c : n - 1)]), idx, &first, w[c].data(),
+                         dw[c].data());
+      rows[c] = cn_.data() + first;
+      v[c] = vs[c] = vp[c] = vg[c] = Patch::Zero();
+    }
+    // Sum the terms' rows of 4 control points, weighted (and, for a Jet,
+    // weighted by the weights' partials), then apply the phi weights once.
+    for (int m = 0; m < n_terms; ++m) {
+      const Term& term = terms[m];
+      const size_t offset = static_cast<size_t>(term.row) * stride;
+      for (int c = 0; c < kChunk; ++c) {
+        const Patch controls = Patch::Map(rows[c] + offset);
+        v[c] += term.w * controls;
         if constexpr (kJet) {
-          const double r1 = c0 * dw[0] + c1 * dw[1] + c2 * dw[2] + c3 * dw[3];
-          vs[a] += term.ws * r0;
-          vp[a] += term.wp * r0;
-          vg[a] += term.wg * r0;
-          vphi[a] += term.w * r1;
+          vs[c] += term.ws * controls;
+          vp[c] += term.wp * controls;
+          vg[c] += term.wg * controls;
         }
       }
     }
-    auto sum4 = [](const double* x) { return (x[0] + x[1]) + (x[2] + x[3]); };
-    const double partials[4] = {sum4(vs), sum4(vp), sum4(vg), sum4(vphi)};
-    const T* args[4] = {&slice.s_, &slice.psi_, &slice.g_, &phi[q]};
-    cn_out[q] = slice.fraction_ * Compose<T>(sum4(v), partials, args, 4);
+    for (int c = 0; c < n; ++c) {
+      const int q = q0 + c;
+      const double partials[4] = {(vs[c] * w[c]).sum(), (vp[c] * w[c]).sum(),
+                                  (vg[c] * w[c]).sum(), (v[c] * dw[c]).sum()};
+      const T* args[4] = {&slice.s_, &slice.psi_, &slice.g_, &phi[q]};
+      cn_out[q] = slice.fraction_ * Compose<T>((v[c] * w[c]).sum(), partials, args, 4);
+    }
   }
 }
 
@@ -608,11 +637,26 @@ void MedullaProfiles::EvalCN(const T& s, const T& psi, const T& g, const T* phi,
 
 template <typename T>
 MedullaProfiles::CMzSlice<T> MedullaProfiles::PrepareCMz(const T& s, const T& g) const {
+  const AxisWeights as = LocalCubicWeights(axes_[int(MedullaAxis::kSCM)], ScalarPart(s));
+  const AxisWeights ag = LocalCubicWeights(axes_[int(MedullaAxis::kG)], ScalarPart(g));
   CMzSlice<T> slice;
   slice.s_ = s;
   slice.g_ = g;
-  slice.as_ = LocalCubicWeights(axes_[int(MedullaAxis::kSCM)], ScalarPart(s));
-  slice.ag_ = LocalCubicWeights(axes_[int(MedullaAxis::kG)], ScalarPart(g));
+  const int ng = NumG();
+  const size_t row_stride = static_cast<size_t>(settings_.n_zs + 4);
+  for (int i = 0; i < as.count; ++i) {
+    for (int k = 0; k < ag.count; ++k) {
+      const int si = as.base + i, gk = ag.base + k;
+      const double h = cm_centre_[si * ng + gk];
+      typename CMzSlice<T>::Node& node = slice.nodes_[slice.n_nodes_++];
+      node.offset = (static_cast<size_t>(si) * (settings_.n_ze + 2) * ng + gk) * row_stride;
+      node.centre = h < 0.0 ? 0 : (h > 0.0 ? 2 : 1);
+      node.w = as.w[i] * ag.w[k];
+      node.ws = as.dw[i] * ag.w[k];
+      node.wg = as.w[i] * ag.dw[k];
+      slice.has_centre_[node.centre] = true;
+    }
+  }
   return slice;
 }
 
@@ -624,8 +668,6 @@ T MedullaProfiles::EvalCMz(const T& s, const T& z_e, const T& g, const T& z_s) c
 template <typename T>
 T MedullaProfiles::EvalCMz(const CMzSlice<T>& slice, const T& z_e, const T& z_s) const {
   constexpr bool kJet = IsJet<T>::value;
-  const AxisWeights& as = slice.as_;
-  const AxisWeights& ag = slice.ag_;
   const AxisWeights az = InterpolatingWeights(axes_[int(MedullaAxis::kZe)], ScalarPart(z_e));
   // z_e as the centres see it (clamped like the z_e axis), z_s clamped to
   // [-1, 1]; zero derivatives outside.
@@ -637,81 +679,70 @@ T MedullaProfiles::EvalCMz(const CMzSlice<T>& slice, const T& z_e, const T& z_s)
   const double z = zq > -1.0 ? (zq < 1.0 ? zq : 1.0) : -1.0;
   const int nz = settings_.n_zs;
   const double du = 2.0 / nz;
+  const size_t ze_stride = static_cast<size_t>(NumG()) * (nz + 4);
 
-  // The exit coordinate u = (z - a) / (1 - a z), a = h z_e, for each centre
-  // strength h in {-1, 0, 1} that occurs (at most three of the <= 16 nodes
-  // differ): the u basis weights, the Jacobian du/dz and the chain-rule
-  // factors.
-  struct ExitMap {
-    bool done = false;
-    int first = 0;  // storage index of the first of the 4 control points
-    double w[4], dw[4];
-    double a = 0, jac = 1, iq = 1;
-  };
-  ExitMap maps[3];
-  auto exit_map = [&](double h) -> const ExitMap& {
-    ExitMap& em = maps[h < 0.0 ? 0 : (h > 0.0 ? 2 : 1)];
-    if (!em.done) {
-      em.done = true;
-      em.a = h * zec;
-      em.iq = 1.0 / (1.0 - em.a * z);  // 1 - a z > 0: |a| < 1, |z| <= 1
-      double u = (z - em.a) * em.iq;
-      u = u > -1.0 ? (u < 1.0 ? u : 1.0) : -1.0;  // rounding
-      em.jac = (1.0 - em.a * em.a) * em.iq * em.iq;
-      // u bins of width du, control point m at local coordinate m (bin
-      // centre), two evenly reflected ghosts on each side (storage m + 2).
-      const double uu = (u + 1.0) / du - 0.5;
-      int b = static_cast<int>(std::floor(uu));
-      b = b < -1 ? -1 : (b > nz - 1 ? nz - 1 : b);
-      const double t = uu - b;
-      CubicBSplineWeights(t, em.w);
-      CubicBSplineDerivativeWeights(t, em.dw);
-      em.first = b + 1;
+  // The nodes of one centre strength h share the exit coordinate
+  // u = (z - a) / (1 - a z), a = h z_e: sum their (z_e, u) patches of control
+  // points, weighted, over z_e first (acc: per u control point), then apply
+  // the u basis weights and the Jacobian du/dz once per centre.
+  using Patch = Eigen::Array4d;  // along u: two SSE2 packets
+  Patch acc[3], acc_s[3], acc_g[3], acc_ze[3];
+  int first[3] = {0, 0, 0};  // storage index of the first of the 4 u control points
+  Patch w[3], dw[3];
+  double a[3], jac[3], iq[3];
+  for (int c = 0; c < 3; ++c) {
+    if (!slice.has_centre_[c]) continue;
+    acc[c] = acc_s[c] = acc_g[c] = acc_ze[c] = Patch::Zero();
+    a[c] = (c - 1) * zec;
+    iq[c] = 1.0 / (1.0 - a[c] * z);  // 1 - a z > 0: |a| < 1, |z| <= 1
+    double u = (z - a[c]) * iq[c];
+    u = u > -1.0 ? (u < 1.0 ? u : 1.0) : -1.0;  // rounding
+    jac[c] = (1.0 - a[c] * a[c]) * iq[c] * iq[c];
+    // u bins of width du, control point m at local coordinate m (bin
+    // centre), two evenly reflected ghosts on each side (storage m + 2).
+    const double uu = (u + 1.0) / du - 0.5;
+    int b = static_cast<int>(std::floor(uu));
+    b = b < -1 ? -1 : (b > nz - 1 ? nz - 1 : b);
+    const double t = uu - b;
+    CubicBSplineWeights(t, w[c].data());
+    CubicBSplineDerivativeWeights(t, dw[c].data());
+    first[c] = b + 1;
+  }
+  for (int n = 0; n < slice.n_nodes_; ++n) {
+    const typename CMzSlice<T>::Node& node = slice.nodes_[n];
+    const int c = node.centre;
+    const double* row = cm_.data() + node.offset + az.base * ze_stride + first[c];
+    Patch r = Patch::Zero(), r_ze = Patch::Zero();
+    for (int j = 0; j < 4; ++j, row += ze_stride) {
+      const Patch controls = Patch::Map(row);
+      r += az.w[j] * controls;
+      if constexpr (kJet) r_ze += az.dw[j] * controls;
     }
-    return em;
-  };
-
-  const int ng = NumG();
-  const size_t row_stride = static_cast<size_t>(nz + 4);
-  const size_t ze_stride = static_cast<size_t>(ng) * row_stride;
+    acc[c] += node.w * r;
+    if constexpr (kJet) {
+      acc_s[c] += node.ws * r;
+      acc_g[c] += node.wg * r;
+      acc_ze[c] += node.w * r_ze;
+    }
+  }
+  auto dot4 = [](const Patch& x, const Patch& y) { return (x * y).sum(); };
   double val = 0.0, d_s = 0.0, d_ze = 0.0, d_g = 0.0, d_zs = 0.0;
-  for (int i = 0; i < as.count; ++i) {
-    for (int k = 0; k < ag.count; ++k) {
-      const int node = (as.base + i) * ng + ag.base + k;
-      const double h = cm_centre_[node];
-      const ExitMap& em = exit_map(h);
-      const double* row =
-          cm_.data() +
-          (static_cast<size_t>((as.base + i) * (settings_.n_ze + 2) + az.base) * ng + ag.base + k) *
-              row_stride +
-          em.first;
-      double p = 0.0, p_ze = 0.0, p_u = 0.0;
-      for (int j = 0; j < 4; ++j, row += ze_stride) {
-        const double r0 = row[0] * em.w[0] + row[1] * em.w[1] + row[2] * em.w[2] + row[3] * em.w[3];
-        p += az.w[j] * r0;
-        if constexpr (kJet) {
-          const double r1 =
-              row[0] * em.dw[0] + row[1] * em.dw[1] + row[2] * em.dw[2] + row[3] * em.dw[3];
-          p_ze += az.dw[j] * r0;
-          p_u += az.w[j] * r1;
-        }
-      }
-      const double wsg = as.w[i] * ag.w[k];
-      const double density = p * em.jac;
-      val += wsg * density;
-      if constexpr (kJet) {
-        // The chain rule through u(z_s; a(z_e)) and the Jacobian du/dz_s.
-        p_u /= du;
-        const double a = em.a, iq = em.iq, iq3 = iq * iq * iq;
-        const double du_da = (z * z - 1.0) * iq * iq;
-        const double djac_da = 2.0 * (z - a) * iq3;
-        const double djac_dz = 2.0 * a * (1.0 - a * a) * iq3;
-        const double da_dze = ze_in ? h : 0.0;
-        d_s += as.dw[i] * ag.w[k] * density;
-        d_g += as.w[i] * ag.dw[k] * density;
-        d_ze += wsg * (p_ze * em.jac + (p_u * du_da * em.jac + p * djac_da) * da_dze);
-        if (inside) d_zs += wsg * (p_u * em.jac * em.jac + p * djac_dz);
-      }
+  for (int c = 0; c < 3; ++c) {
+    if (!slice.has_centre_[c]) continue;
+    const double p = dot4(acc[c], w[c]);
+    val += p * jac[c];
+    if constexpr (kJet) {
+      // The chain rule through u(z_s; a(z_e)) and the Jacobian du/dz_s.
+      const double p_u = dot4(acc[c], dw[c]) / du;
+      const double iq3 = iq[c] * iq[c] * iq[c];
+      const double du_da = (z * z - 1.0) * iq[c] * iq[c];
+      const double djac_da = 2.0 * (z - a[c]) * iq3;
+      const double djac_dz = 2.0 * a[c] * (1.0 - a[c] * a[c]) * iq3;
+      const double da_dze = ze_in ? c - 1.0 : 0.0;
+      d_s += dot4(acc_s[c], w[c]) * jac[c];
+      d_g += dot4(acc_g[c], w[c]) * jac[c];
+      d_ze += dot4(acc_ze[c], w[c]) * jac[c] + (p_u * du_da * jac[c] + p * djac_da) * da_dze;
+      if (inside) d_zs += p_u * jac[c] * jac[c] + p * djac_dz;
     }
   }
   const double partials[4] = {d_s, d_ze, d_g, d_zs};
