@@ -104,6 +104,52 @@ TEST(PathTracer, ReplayEqualsFreshRender) {
   EXPECT_GT(nonzero, 20);
 }
 
+// Ending a path drops its trailing continuations and their vertices, which no
+// light connection or emission reads: the estimate and its derivatives stay
+// bit-identical to those of the full record.
+TEST(PathRecord, EndPathDropsOnlyDeadContinuations) {
+  testing::TestRng rng(17);
+  PathRecord full, ended;
+  const auto vertex = [&] {
+    return PathOp::AtVertex(rng.Uniform(-1.2, 1.2), rng.Uniform(-1.0, 1.0));
+  };
+  const auto direction = [&](bool connect) {
+    const double theta_o = rng.Uniform(-1.2, 1.2), phi = rng.Uniform(-kPi, kPi);
+    const double factor = rng.Uniform(0.5, 2.0);
+    return connect ? PathOp::Connect(theta_o, phi, factor) : PathOp::Continue(theta_o, phi, factor);
+  };
+  for (int k = 0; k < 6; ++k) {
+    // A connection at the first vertex, then continuations through two more
+    // vertices, the last path with an emission after the second.
+    std::vector<PathOp> path = {vertex(), direction(true), direction(false), vertex(),
+                                direction(false)};
+    if (k == 5) path.push_back(PathOp::Emit(0.7));
+    path.push_back(vertex());
+    path.push_back(direction(false));
+    for (PathRecord* r : {&full, &ended}) {
+      r->ops.insert(r->ops.end(), path.begin(), path.end());
+      ++r->num_paths;
+    }
+    full.ops.push_back(PathOp::PathEnd());
+    ended.EndPath();
+  }
+  // Paths 0-4 keep their first vertex and its connection; path 5 keeps up to
+  // its emission.
+  EXPECT_EQ(ended.ops.size(), 5 * 3 + 7u);
+  for (size_t i = 0; i + 1 < ended.ops.size(); ++i) {
+    if (ended.ops[i + 1].kind == PathOp::kPathEnd) {
+      EXPECT_TRUE(ended.ops[i].kind == PathOp::kConnect || ended.ops[i].kind == PathOp::kEmit);
+    }
+  }
+  const BcsdfConfig config{&DefaultTestProfiles(), kAllLobes};
+  FurParams<Jet10> pj;
+  for (int i = 0; i < kNumFurParams; ++i) pj[i] = Jet10(SeedInitial()[i], i);
+  const Jet10 a = ReplayPath(full, pj, config), b = ReplayPath(ended, pj, config);
+  EXPECT_GT(a.a, 0.0);
+  EXPECT_EQ(a.a, b.a);
+  for (int i = 0; i < kNumFurParams; ++i) EXPECT_EQ(a.v[i], b.v[i]) << kFurParamNames[i];
+}
+
 // Replay is a smooth function of the parameters: its Jet derivatives match
 // central differences of replays of the same records.
 TEST(PathTracer, ReplayIsSmoothInTheParameters) {

@@ -91,7 +91,7 @@ void PathTracer::TracePath(const FurParams<double>& p, Rng& rng, double px, doub
   if (!hit) {
     // Camera rays that miss the groom see the background (not the lights).
     if (background_ > 0.0) ops.push_back(PathOp::Emit(background_));
-    ops.push_back(PathOp::PathEnd());
+    record->EndPath();
     return;
   }
 
@@ -161,7 +161,7 @@ void PathTracer::TracePath(const FurParams<double>& p, Rng& rng, double px, doub
       ++counters->emission_hits;
     }
   }
-  ops.push_back(PathOp::PathEnd());
+  record->EndPath();
 }
 
 }  // namespace hairceres

@@ -86,6 +86,17 @@ struct PathRecord {
     ops.clear();
     num_paths = 0;
   }
+  // Ends the path being recorded. Its trailing continuations (and their
+  // vertices) only update a throughput that no light connection or emission
+  // reads: they are dropped, which leaves every estimate exactly as it was
+  // (in a dense groom about a third of all vertices are such).
+  void EndPath() {
+    while (!ops.empty() &&
+           (ops.back().kind == PathOp::kContinue || ops.back().kind == PathOp::kVertex)) {
+      ops.pop_back();
+    }
+    ops.push_back(PathOp::PathEnd());
+  }
 };
 
 // The pixel's estimate at prepared parameters: double for radiance, a Jet for
