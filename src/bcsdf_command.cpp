@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <iostream>
 #include <sstream>
 #include <vector>
@@ -14,6 +15,7 @@
 
 #include "commands.h"
 #include "cost/parameter_block.h"
+#include "render/atomic_file.h"
 #include "render/bcsdf.h"
 #include "render/medulla_profiles.h"
 
@@ -31,7 +33,7 @@ void ValidateQuery(const QueryDeg& q, const std::string& where) {
     if (!std::isfinite(x)) throw InputError(where + std::string(name) + " is not finite");
     if (x < lo || x > hi) {
       std::ostringstream msg;
-      msg << where << name << " = " << x << " is outside [" << lo << ", " << hi << "]";
+      msg << std::setprecision(12) << where << name << " = " << x << " is outside [" << lo << ", " << hi << "]";
       throw InputError(msg.str());
     }
   };
@@ -74,6 +76,8 @@ double JsonNumber(const nlohmann::json& j, const char* key, const std::string& w
 }
 
 int RunBatch(const std::string& path, const BcsdfConfig& config) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw InputError(path + ": is a folder, not a batch file");
   std::ifstream in(path);
   if (!in) throw InputError(path + ": cannot open batch file");
   std::vector<std::string> results;
@@ -102,8 +106,16 @@ int RunBatch(const std::string& path, const BcsdfConfig& config) {
     ValidateQuery(q, where);
     results.push_back(EvaluateToJson(p, q, config).dump());
   }
+  if (in.bad()) throw InputError(path + ": read error");
   for (const std::string& r : results) std::cout << r << "\n";
   return 0;
+}
+
+void CheckPlotPath(const std::string& png_path) {
+  if (std::filesystem::path(png_path).extension() != ".png") {
+    throw InputError(png_path + ": the plot must be a .png file");
+  }
+  CheckOutputPath(png_path);
 }
 
 std::string Quote(const std::string& s) {
@@ -119,15 +131,12 @@ std::string Quote(const std::string& s) {
 // at the given h, or averaged over h (the far field) when h is not given.
 void PlotLobes(const FurParams<double>& p, const QueryDeg& q, bool has_h,
                const BcsdfConfig& config, const std::string& png_path) {
-  namespace fs = std::filesystem;
-  const fs::path target(png_path);
-  if (target.extension() != ".png") throw InputError(png_path + ": the plot must be a .png file");
-  const fs::path dir = target.parent_path().empty() ? fs::path(".") : target.parent_path();
-  if (!fs::is_directory(dir)) throw InputError(png_path + ": folder does not exist");
-  const fs::path data = dir / (target.filename().string() + ".tmp.dat");
-  const fs::path tmp_png = dir / (target.filename().string() + ".tmp.png");
+  // gnuplot reads the curves from a scratch file (never committed, removed on
+  // return) and draws into the PNG's temporary name.
+  const AtomicFile data(png_path + ".dat");
+  AtomicFile png(png_path);
   {
-    std::ofstream out(data);
+    std::ofstream out(data.temp_path());
     if (!out) throw InputError(png_path + ": cannot write in its folder");
     constexpr int kPhiSteps = 720;
     constexpr int kHSteps = 64;
@@ -158,28 +167,26 @@ void PlotLobes(const FurParams<double>& p, const QueryDeg& q, bool has_h,
   }
   std::ostringstream script;
   script << "set terminal pngcairo size 900,900 font ',11'\nset termoption noenhanced\n"
-         << "set output " << Quote(tmp_png.string()) << "\n"
+         << "set output " << Quote(png.temp_path()) << "\n"
          << "set polar\nset angles degrees\nset grid polar 30\nset size square\n"
          << "unset xtics\nunset ytics\nset border 0\nset key outside bottom center horizontal\n"
          << "set title " << Quote(title) << "\n"
          << "plot ";
   const char* colors[] = {"#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b"};
   for (int l = 0; l < kNumLobes; ++l) {
-    script << Quote(data.string()) << " using 1:" << (l + 2) << " with lines lw 2 lc rgb '"
+    script << Quote(data.temp_path()) << " using 1:" << (l + 2) << " with lines lw 2 lc rgb '"
            << colors[l] << "' title '" << kLobeNames[l] << "', ";
   }
-  script << Quote(data.string()) << " using 1:" << (kNumLobes + 2)
+  script << Quote(data.temp_path()) << " using 1:" << (kNumLobes + 2)
          << " with lines lw 3 dt 2 lc rgb 'black' title 'sum'\n";
   FILE* gp = popen("gnuplot 2>&1", "w");
   if (!gp) throw std::runtime_error("cannot run gnuplot (install gnuplot-nox)");
   fputs(script.str().c_str(), gp);
   const int status = pclose(gp);
-  fs::remove(data);
-  if (status != 0 || !fs::exists(tmp_png)) {
-    fs::remove(tmp_png);
+  if (status != 0 || !std::filesystem::exists(png.temp_path())) {
     throw std::runtime_error("gnuplot failed to draw " + png_path + " (is gnuplot-nox installed?)");
   }
-  fs::rename(tmp_png, target);
+  if (const std::error_code ec = png.Commit()) throw InputError(png_path + ": cannot write: " + ec.message());
 }
 
 }  // namespace
@@ -211,6 +218,7 @@ int RunBcsdfCommand(const BcsdfCommandOptions& o) {
     return RunBatch(o.batch_path, BcsdfConfig{profiles.get(), kAllLobes});
   }
   if (o.params_path.empty()) throw InputError("bcsdf: --params is required (or --batch)");
+  if (!o.plot_path.empty()) CheckPlotPath(o.plot_path);
   const FurParams<double> p = LoadFurParams(o.params_path);
   const bool need_phi = o.plot_path.empty();
   if (!o.has_theta_i || !o.has_theta_o || (need_phi && !o.has_phi) ||

@@ -7,6 +7,7 @@
 
 namespace CLI {
 class App;
+class Validator;
 }
 
 namespace hairceres {
@@ -16,6 +17,10 @@ class InputError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+
+// Rejects NaN and infinities, which CLI11's ranges let through (NaN fails
+// every comparison). Compose with a range: CLI::PositiveNumber & FiniteNumber().
+CLI::Validator FiniteNumber();
 
 struct BcsdfCommandOptions {
   std::string params_path;
@@ -39,8 +44,13 @@ struct RenderCommandOptions {
 void AddRenderCommand(CLI::App& app, RenderCommandOptions* options);
 int RunRenderCommand(const RenderCommandOptions& options);
 
+// Throws InputError naming `path` unless a file can be written there (its
+// folder exists and takes a new file): checked before any work, so that a bad
+// output path fails at once and leaves nothing behind.
+void CheckOutputPath(const std::string& path);
+
 // Writes `contents` to `path` through a temporary file and a rename, so that a
-// reader never sees a half-written file.
+// reader never sees a half-written file (render/atomic_file.h).
 void WriteFileAtomically(const std::string& path, const std::string& contents);
 
 }  // namespace hairceres

@@ -1,10 +1,8 @@
 #include "estimate.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -23,6 +21,7 @@
 #include <tbb/task_arena.h>
 
 #include "commands.h"
+#include "interrupt.h"
 #include "cost/fur_problem.h"
 #include "cost/medulla_range.h"
 #include "cost/parameter_block.h"
@@ -43,14 +42,6 @@ constexpr double kRelativeFloor = 0.01;
 // Seeds of the target and final-evaluation renders (distinct streams).
 constexpr uint64_t kTargetSeed = 0x7a79e7;
 constexpr uint64_t kEvalSeed = 0xe7a1;
-
-std::atomic<int> g_interrupts{0};
-
-void OnInterrupt(int) {
-  if (g_interrupts.fetch_add(1) >= 1) std::_Exit(130);  // a second Ctrl-C: leave now
-}
-
-bool Interrupted() { return g_interrupts.load() > 0; }
 
 double SecondsSince(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
@@ -138,7 +129,13 @@ Image RenderImageAt(const Experiment& e, int view, const FurParams<double>& p, i
     last = percent;
     std::fprintf(stderr, "\r%s %s (%d spp): %3d%%", what, name.c_str(), spp, percent);
   };
+  std::fprintf(stderr, "\r%s %s (%d spp):   0%%", what, name.c_str(), spp);
+  options.cancelled = Interrupted;
   ImageRenderResult r = RenderViewImage(*e.tracers[view], p, e.setup.config, options);
+  if (r.cancelled) {
+    std::fprintf(stderr, "\r%s %s (%d spp): interrupted\n", what, name.c_str(), spp);
+    throw Interruption(std::string(what) + " render interrupted");
+  }
   std::fprintf(stderr, "\r%s %s (%d spp): done in %.1f s\n", what, name.c_str(), spp,
                r.trace_seconds);
   return std::move(r.radiance);
@@ -589,7 +586,7 @@ void AddEstimateOptions(CLI::App& app, EstimateOptions* o) {
   app.add_option("--seed", o->seed, "Random seed");
   app.add_option("--threads", o->threads, "Threads (0: all cores)")->check(CLI::Range(0, 1024));
   app.add_option("--time-budget", o->time_budget, "Seconds of estimation at most")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::NonNegativeNumber & FiniteNumber());
   app.add_option("--lm-pixels", o->lm_pixels, "LM: pixels per outer iteration")
       ->check(CLI::Range(1, 1 << 22));
   app.add_option("--lm-spp", o->lm_spp, "LM: value paths per pixel")->check(CLI::Range(1, 1 << 20));
@@ -614,7 +611,7 @@ void AddEstimateOptions(CLI::App& app, EstimateOptions* o) {
   app.add_option("--deriv-spp", o->deriv_spp, "Adam: derivative paths per pixel")
       ->check(CLI::Range(1, 1 << 24));
   app.add_option("--lr", o->lr, "Adam: step, as a fraction of each bound range")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::PositiveNumber & FiniteNumber());
   app.add_option("--adam-steps", o->adam_steps, "Adam: steps at most (0: time budget)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--target-spp", o->target_spp, "Paths per pixel of rendered targets")
@@ -625,27 +622,29 @@ void AddEstimateOptions(CLI::App& app, EstimateOptions* o) {
 
 int RunEstimate(const EstimateOptions& o) {
   std::error_code ec;
+  const bool out_dir_existed = fs::exists(o.out_dir, ec);
   fs::create_directories(o.out_dir, ec);
   if (ec || !fs::is_directory(o.out_dir)) {
     throw InputError(o.out_dir + ": cannot create the output folder");
   }
-  {
-    // Fail now, not after the estimate, if the folder is not writable.
-    const fs::path probe = fs::path(o.out_dir) / ".hairceres_write_test";
-    std::ofstream test(probe);
-    if (!test) throw InputError(o.out_dir + ": output folder is not writable");
-    test.close();
-    fs::remove(probe, ec);
-  }
-  Experiment e = SetUpExperiment(o);
+  // Ctrl-C from here on keeps the best estimate so far (or, during the
+  // target render, leaves nothing).
+  const InterruptHandler interrupt_handler;
+  Experiment e = [&] {
+    try {
+      // Fail now, not after the estimate, if the folder is not writable.
+      CheckOutputPath((fs::path(o.out_dir) / "result.json").string());
+      return SetUpExperiment(o);
+    } catch (...) {
+      if (!out_dir_existed) fs::remove(o.out_dir, ec);  // only if still empty
+      throw;
+    }
+  }();
   std::fprintf(stderr, "%s; %zu covered pixels in %zu view(s)\n",
                e.is_default ? "default experiment" : e.setup.scene.path.c_str(), e.pool.size(),
                e.setup.scene.views.size());
 
-  g_interrupts = 0;
-  auto previous = std::signal(SIGINT, OnInterrupt);
   SolveResult result = o.solver == "adam" ? SolveAdam(o, e) : SolveLm(o, e);
-  std::signal(SIGINT, previous == SIG_ERR ? SIG_DFL : previous);
   for (const std::string& note : result.notes) LOG(WARNING) << note;
 
   // Final evaluation: render at the estimate (and at the initial values, for
@@ -655,7 +654,7 @@ int RunEstimate(const EstimateOptions& o) {
   std::optional<double> rel_mse, init_rel_mse;
   std::array<std::optional<double>, kNumFurParams> sd;
   std::vector<std::string> undetermined;
-  if (!result.interrupted) {
+  if (!result.interrupted) try {
     init_rel_mse = EvaluateAndWrite(e, e.init, o.eval_spp, out, "initial");
     rel_mse = EvaluateAndWrite(e, result.params, o.eval_spp, out, "estimate");
     sd = Uncertainty(o, e, result.params, &undetermined);
@@ -665,7 +664,10 @@ int RunEstimate(const EstimateOptions& o) {
       std::fprintf(stderr, "warning: the images cannot determine %s (uncertainty null)\n",
                    names.c_str());
     }
+  } catch (const Interruption&) {
+    rel_mse.reset();  // Ctrl-C during the final evaluation: the estimate itself is kept
   }
+  result.interrupted = result.interrupted || Interrupted();
   for (size_t v = 0; v < e.targets.size(); ++v) {
     WriteImage((out / ViewFile(e, "target", int(v), ".exr")).string(), e.targets[v]);
     WriteImage((out / ViewFile(e, "target", int(v), ".png")).string(), e.targets[v]);
@@ -723,7 +725,7 @@ int RunEstimate(const EstimateOptions& o) {
                result.interrupted ? " (interrupted)" : "",
                rel_mse ? std::to_string(*rel_mse).c_str() : "not evaluated",
                (out / "result.json").string().c_str());
-  return result.interrupted ? 130 : 0;
+  return result.interrupted ? kInterruptedExitStatus : 0;
 }
 
 }  // namespace hairceres

@@ -7,6 +7,7 @@
 
 #include "commands.h"
 #include "estimate.h"
+#include "interrupt.h"
 #include "cost/parameter_block.h"
 #include "render/image_io.h"
 #include "render/scene.h"
@@ -60,6 +61,9 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("bcsdf")) return hairceres::RunBcsdfCommand(bcsdf_options);
     if (app.got_subcommand("render")) return hairceres::RunRenderCommand(render_options);
     return hairceres::RunEstimate(estimate_options);
+  } catch (const hairceres::Interruption& e) {
+    std::cerr << "hairceres: " << e.what() << "; nothing written\n";
+    return hairceres::kInterruptedExitStatus;
   } catch (const std::exception& e) {
     // Bad input (exit 2) names its file or parameter; anything else is ours (exit 1).
     const bool bad_input = IsBadInput(e);

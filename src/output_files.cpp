@@ -1,26 +1,26 @@
 // Output helpers shared by the commands.
-#include <filesystem>
 #include <fstream>
 
 #include "commands.h"
+#include "render/atomic_file.h"
 
 namespace hairceres {
 
+void CheckOutputPath(const std::string& path) {
+  const std::string problem = OutputFolderProblem(path);
+  if (!problem.empty()) throw InputError(path + ": " + problem);
+}
+
 void WriteFileAtomically(const std::string& path, const std::string& contents) {
-  namespace fs = std::filesystem;
-  const fs::path target(path);
-  const fs::path tmp = target.string() + ".tmp";
+  CheckOutputPath(path);
+  AtomicFile file(path);
   {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw InputError(path + ": cannot write (folder missing or not writable)");
+    std::ofstream out(file.temp_path(), std::ios::binary);
+    if (!out) throw InputError(path + ": cannot write");
     out << contents;
-    if (!out.flush()) {
-      out.close();
-      fs::remove(tmp);
-      throw InputError(path + ": write failed");
-    }
+    if (!out.flush()) throw InputError(path + ": write failed");
   }
-  fs::rename(tmp, target);
+  if (const std::error_code ec = file.Commit()) throw InputError(path + ": cannot write: " + ec.message());
 }
 
 }  // namespace hairceres

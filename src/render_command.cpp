@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "interrupt.h"
 #include "cost/parameter_block.h"
 #include "render/render_image.h"
 #include "render/scene_setup.h"
@@ -29,14 +30,11 @@ std::string PathForView(const std::string& path, const std::string& view_name, b
 }
 
 void CheckWritableImagePath(const std::string& path, const char* what) {
-  namespace fs = std::filesystem;
-  const fs::path p(path);
-  const std::string ext = p.extension().string();
+  const std::string ext = std::filesystem::path(path).extension().string();
   if (ext != ".exr" && ext != ".png") {
     throw InputError(path + ": " + what + " must end in .exr or .png");
   }
-  const fs::path dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
-  if (!fs::is_directory(dir)) throw InputError(path + ": folder does not exist");
+  CheckOutputPath(path);
 }
 
 nlohmann::json CountersToJson(const RenderCounters& c) {
@@ -78,7 +76,7 @@ void AddRenderCommand(CLI::App& app, RenderCommandOptions* o) {
   cmd->add_option("--threads", o->threads, "Threads (0: all cores)")->check(CLI::Range(0, 1024));
   cmd->add_option("--seed", o->seed, "Random seed");
   cmd->add_option("--exposure", o->exposure, "PNG only: linear scale before the sRGB curve")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::PositiveNumber & FiniteNumber());
 }
 
 int RunRenderCommand(const RenderCommandOptions& o) {
@@ -90,9 +88,14 @@ int RunRenderCommand(const RenderCommandOptions& o) {
       throw InputError(o.derivatives_path + ": --derivatives must be an .exr file");
     }
   }
+  if (!o.stats_path.empty()) CheckOutputPath(o.stats_path);
   const FurParams<double> p = LoadFurParams(o.params_path);
   SceneSetup setup = SetUpScene(o.scene_path, o.threads);
 
+  // Ctrl-C from here on: the views already written stay, the one in progress
+  // is dropped (before, there is nothing to keep and the default action
+  // ends the process).
+  const InterruptHandler interrupt_handler;
   nlohmann::json stats;
   stats["scene"] = o.scene_path;
   stats["spp"] = o.spp;
@@ -117,7 +120,14 @@ int RunRenderCommand(const RenderCommandOptions& o) {
       last_percent = percent;
       std::fprintf(stderr, "\rrender %s: %3d%%", view.name.c_str(), percent);
     };
+    std::fprintf(stderr, "\rrender %s:   0%%", view.name.c_str());
+    options.cancelled = Interrupted;
     const ImageRenderResult result = RenderViewImage(tracer, p, setup.config, options);
+    if (result.cancelled) {
+      std::fprintf(stderr, "\rrender %s: interrupted; %zu of %zu view(s) written\n", view.name.c_str(), v,
+                   setup.scene.views.size());
+      return kInterruptedExitStatus;
+    }
     std::fprintf(stderr, "\rrender %s: done in %.2f s\n", view.name.c_str(), result.trace_seconds);
     const auto write_start = std::chrono::steady_clock::now();
     ImageWriteOptions write_options;

@@ -20,19 +20,10 @@ namespace hairceres {
 namespace {
 
 namespace fs = std::filesystem;
-
 using testing::CommandResult;
 
-class CliTest : public testing::TempDirTest {
+class CliTest : public testing::CliTest {
  protected:
-  std::string Write(const std::string& name, const std::string& text) {
-    const fs::path p = dir_ / name;
-    std::ofstream(p) << text;
-    return p.string();
-  }
-
-  testing::CommandResult Run(const std::string& args) { return testing::RunCli(args, dir_); }
-
   std::string SeedParamsFile(const std::string& name = "p.json") {
     return Write(name, FurParamsToJson(SeedTruth()).dump());
   }

@@ -14,11 +14,16 @@
 #include <vector>
 
 #include "render/groom.h"
+#include "test_support.h"
 
 namespace hairceres {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::Append;
+using testing::HandMadeHair;
+using testing::HandMadeTfx;
+using testing::Poke;
 
 // A fresh directory per test, under gtest's temp dir.
 class GroomFiles : public ::testing::Test {
@@ -43,17 +48,6 @@ void WriteBytes(const std::string& path, const std::vector<unsigned char>& bytes
   ASSERT_TRUE(out.good()) << path;
 }
 
-template <typename T>
-void Append(std::vector<unsigned char>* bytes, const T& value) {
-  const auto* p = reinterpret_cast<const unsigned char*>(&value);
-  bytes->insert(bytes->end(), p, p + sizeof(T));
-}
-template <typename T>
-void Poke(std::vector<unsigned char>* bytes, size_t offset, const T& value) {
-  ASSERT_LE(offset + sizeof(T), bytes->size());
-  std::memcpy(bytes->data() + offset, &value, sizeof(T));
-}
-
 // Expects `fn` to throw GroomError whose message names `path`.
 template <typename Fn>
 void ExpectGroomError(Fn fn, const std::string& path, const std::string& fragment = "") {
@@ -68,52 +62,6 @@ void ExpectGroomError(Fn fn, const std::string& path, const std::string& fragmen
       EXPECT_NE(what.find(fragment), std::string::npos) << what;
     }
   }
-}
-
-// A small .hair file built by hand (independently of SaveHair): 2 strands of
-// 3 and 2 points, with every optional array (segments, thickness,
-// transparency, colour).
-std::vector<unsigned char> HandMadeHair() {
-  std::vector<unsigned char> b;
-  b.insert(b.end(), {'H', 'A', 'I', 'R'});
-  Append<uint32_t>(&b, 2);                      // strands
-  Append<uint32_t>(&b, 5);                      // points
-  Append<uint32_t>(&b, 0x1f);                   // all arrays
-  Append<uint32_t>(&b, 2);                      // default segments
-  Append<float>(&b, 0.5f);                      // default thickness
-  Append<float>(&b, 0.0f);                      // default transparency
-  for (int i = 0; i < 3; ++i) Append<float>(&b, 1.0f);
-  b.resize(128, 0);
-  Append<uint16_t>(&b, 2);
-  Append<uint16_t>(&b, 1);
-  for (int i = 0; i < 5; ++i) {
-    Append<float>(&b, float(i));
-    Append<float>(&b, float(2 * i));
-    Append<float>(&b, float(-i));
-  }
-  for (int i = 0; i < 5; ++i) Append<float>(&b, 0.1f * float(i + 1));  // thickness
-  for (int i = 0; i < 5; ++i) Append<float>(&b, 0.25f);                // transparency
-  for (int i = 0; i < 15; ++i) Append<float>(&b, 0.5f);                // colour
-  return b;
-}
-
-// A small valid .tfx: `strands` strands of `verts` points.
-std::vector<unsigned char> HandMadeTfx(uint32_t strands, uint32_t verts) {
-  std::vector<unsigned char> b;
-  Append<float>(&b, 4.0f);
-  Append<uint32_t>(&b, strands);
-  Append<uint32_t>(&b, verts);
-  Append<uint32_t>(&b, 160);
-  b.resize(160, 0);
-  for (uint32_t s = 0; s < strands; ++s) {
-    for (uint32_t v = 0; v < verts; ++v) {
-      Append<float>(&b, float(s));
-      Append<float>(&b, float(v));
-      Append<float>(&b, 0.5f);
-      Append<float>(&b, v == 0 ? 0.0f : 1.0f);
-    }
-  }
-  return b;
 }
 
 // ---------------------------------------------------------------------------
@@ -250,6 +198,19 @@ TEST_F(GroomFiles, GroomTfxReadsHandMadeFile) {
   EXPECT_TRUE(g.radii.empty());
   EXPECT_FLOAT_EQ(g.default_radius, kDefaultTfxRadius);
   EXPECT_FLOAT_EQ(LoadTfx(path, 0.5f).default_radius, 0.5f);
+}
+
+// The in-memory parsers (the fuzz targets' entry points) are the loaders.
+TEST_F(GroomFiles, ParsersFromMemoryMatchTheLoaders) {
+  const std::string hair = Path("small.hair"), tfx = Path("small.tfx");
+  WriteBytes(hair, HandMadeHair());
+  WriteBytes(tfx, HandMadeTfx(3, 4));
+  EXPECT_EQ(ParseHair(HandMadeHair(), "memory"), LoadHair(hair));
+  EXPECT_EQ(ParseTfx(HandMadeTfx(3, 4), "memory", 0.25f), LoadTfx(tfx, 0.25f));
+  std::vector<unsigned char> truncated = HandMadeHair();
+  truncated.resize(130);
+  ExpectGroomError([&] { ParseHair(truncated, "memory"); }, "memory", "truncated");
+  ExpectGroomError([&] { ParseTfx({}, "memory"); }, "memory", "truncated");
 }
 
 TEST_F(GroomFiles, GroomTfxCorruptFilesThrow) {

@@ -75,6 +75,25 @@ double ImageSum(const Image& image, int channel = 0) {
   return sum;
 }
 
+// Cancelling (Ctrl-C in the commands) skips the remaining pixels and says so.
+TEST(RenderViewImage, StopsWhenCancelled) {
+  const SmallScene scene(12);
+  const PathTracer tracer = scene.Tracer();
+  ImageRenderOptions options;
+  options.spp = 2;
+  options.threads = 1;
+  int polls = 0;
+  options.cancelled = [&] { return ++polls > 20; };
+  const ImageRenderResult cancelled = RenderViewImage(tracer, SeedTruth(), scene.config, options);
+  EXPECT_TRUE(cancelled.cancelled);
+  EXPECT_EQ(polls, 21);                         // one poll per pixel, none after the stop
+  EXPECT_EQ(cancelled.counters.camera_rays, 20u * 2u);
+  options.cancelled = [] { return false; };
+  const ImageRenderResult whole = RenderViewImage(tracer, SeedTruth(), scene.config, options);
+  EXPECT_FALSE(whole.cancelled);
+  EXPECT_EQ(whole.counters.camera_rays, 12u * 12u * 2u);
+}
+
 // Replaying a pixel's records at the tracing parameters gives the render's
 // pixel value, and the records trace no ray.
 TEST(PathTracer, ReplayEqualsFreshRender) {

@@ -393,6 +393,20 @@ TEST_F(SceneFiles, ErrorsNameTheFile) {
   EXPECT_EQ(msg, semantic + ": views[0].lights[2].radius: must be > 0, got 0");
 }
 
+// The in-memory parser (the fuzz target's entry point) is the loader.
+TEST_F(SceneFiles, ParseSceneTextMatchesLoadScene) {
+  const std::string text = ValidScene().dump();
+  const std::string path = Write("scenes/s.json", text);
+  const SceneDescription from_file = LoadScene(path);
+  const SceneDescription from_text = ParseSceneText(text, path, (dir_ / "scenes").string());
+  EXPECT_EQ(from_text.views.size(), from_file.views.size());
+  EXPECT_EQ(from_text.views[0].target_path, from_file.views[0].target_path);
+  EXPECT_EQ(from_text.groom.transform, from_file.groom.transform);
+  EXPECT_EQ(ErrorOf([&] { ParseSceneText("{\"views\": 1, \"views\": 2}", "mem", ""); }),
+            "mem: views: duplicate key");
+  EXPECT_EQ(ErrorOf([&] { LoadScene(dir_.string()); }), dir_.string() + ": is a folder, not a scene file");
+}
+
 TEST_F(SceneFiles, DuplicateKeysAreRejectedWithTheirPath) {
   std::string text = ValidScene().dump();
   // Duplicate "width" inside views[1].camera and a top-level duplicate.

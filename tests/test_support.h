@@ -1,15 +1,24 @@
 // Shared helpers of the test suite.
 #pragma once
 
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
 #include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <memory>
 #include <sstream>
 #include <string>
-#include <sys/wait.h>
-#include <unistd.h>
+#include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -47,6 +56,19 @@ inline FurParams<double> RandomParams(TestRng& rng, double margin = 0.0) {
   return p;
 }
 
+// An 8x8 view of a small swatch: a second or so per estimate.
+inline nlohmann::json TinyScene() {
+  return nlohmann::json::parse(R"({
+    "groom": {"procedural": "swatch",
+              "options": {"num_strands": 16, "points_per_strand": 4, "radius": 0.02}},
+    "views": [{"name": "a",
+               "camera": {"position": [0, 0.5, 2], "look_at": [0, 0.5, 0], "fov_deg": 40,
+                          "width": 8, "height": 8},
+               "lights": [{"type": "directional", "direction": [0.3, 0.5, 1], "irradiance": 3},
+                          {"type": "environment", "radiance": 0.2}]}],
+    "effects": {"max_depth": 2}})");
+}
+
 // A fixture with a fresh, private folder per test, removed afterwards.
 class TempDirTest : public ::testing::Test {
  protected:
@@ -63,6 +85,82 @@ class TempDirTest : public ::testing::Test {
   std::filesystem::path dir_;
 };
 
+// Little-endian binary building blocks for hand-made groom files.
+template <typename T>
+inline void Append(std::vector<unsigned char>* bytes, const T& value) {
+  const auto* p = reinterpret_cast<const unsigned char*>(&value);
+  bytes->insert(bytes->end(), p, p + sizeof(T));
+}
+template <typename T>
+inline void Poke(std::vector<unsigned char>* bytes, size_t offset, const T& value) {
+  ASSERT_LE(offset + sizeof(T), bytes->size());
+  std::memcpy(bytes->data() + offset, &value, sizeof(T));
+}
+
+// A small .hair file built by hand (independently of SaveHair): 2 strands of
+// 3 and 2 points, with every optional array (segments, thickness,
+// transparency, colour).
+inline std::vector<unsigned char> HandMadeHair() {
+  std::vector<unsigned char> b;
+  b.insert(b.end(), {'H', 'A', 'I', 'R'});
+  Append<uint32_t>(&b, 2);                      // strands
+  Append<uint32_t>(&b, 5);                      // points
+  Append<uint32_t>(&b, 0x1f);                   // all arrays
+  Append<uint32_t>(&b, 2);                      // default segments
+  Append<float>(&b, 0.5f);                      // default thickness
+  Append<float>(&b, 0.0f);                      // default transparency
+  for (int i = 0; i < 3; ++i) Append<float>(&b, 1.0f);
+  b.resize(128, 0);
+  Append<uint16_t>(&b, 2);
+  Append<uint16_t>(&b, 1);
+  for (int i = 0; i < 5; ++i) {
+    Append<float>(&b, float(i));
+    Append<float>(&b, float(2 * i));
+    Append<float>(&b, float(-i));
+  }
+  for (int i = 0; i < 5; ++i) Append<float>(&b, 0.1f * float(i + 1));  // thickness
+  for (int i = 0; i < 5; ++i) Append<float>(&b, 0.25f);                // transparency
+  for (int i = 0; i < 15; ++i) Append<float>(&b, 0.5f);                // colour
+  return b;
+}
+
+// A small valid .tfx: `strands` strands of `verts` points.
+inline std::vector<unsigned char> HandMadeTfx(uint32_t strands, uint32_t verts) {
+  std::vector<unsigned char> b;
+  Append<float>(&b, 4.0f);
+  Append<uint32_t>(&b, strands);
+  Append<uint32_t>(&b, verts);
+  Append<uint32_t>(&b, 160);
+  b.resize(160, 0);
+  for (uint32_t s = 0; s < strands; ++s) {
+    for (uint32_t v = 0; v < verts; ++v) {
+      Append<float>(&b, float(s));
+      Append<float>(&b, float(v));
+      Append<float>(&b, 0.5f);
+      Append<float>(&b, v == 0 ? 0.0f : 1.0f);
+    }
+  }
+  return b;
+}
+
+inline std::string ReadText(const std::filesystem::path& path) {
+  std::stringstream text;
+  text << std::ifstream(path, std::ios::binary).rdbuf();
+  return text.str();
+}
+
+// The names in `dir` (hidden and temporary files included), sorted; empty if
+// `dir` does not exist.
+inline std::vector<std::string> Listing(const std::filesystem::path& dir) {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    names.push_back(e.path().filename().string());
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
 // What a command printed and its exit status.
 struct CommandResult {
   int status = -1;
@@ -77,13 +175,97 @@ inline CommandResult RunCli(const std::string& args, const std::filesystem::path
   CommandResult r;
   const int raw = std::system(cmd.c_str());
   r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  std::stringstream o, e;
-  o << std::ifstream(out).rdbuf();
-  e << std::ifstream(err).rdbuf();
-  r.out = o.str();
-  r.err = e.str();
+  r.out = ReadText(out);
+  r.err = ReadText(err);
   return r;
 }
+
+// Runs the hairceres CLI (HAIRCERES_CLI) in a private folder.
+class CliTest : public TempDirTest {
+ protected:
+  // Writes `text` to dir_/name (creating folders) and returns the path.
+  std::string Write(const std::string& name, const std::string& text) {
+    const std::filesystem::path p = dir_ / name;
+    std::filesystem::create_directories(p.parent_path());
+    std::ofstream(p, std::ios::binary) << text;
+    return p.string();
+  }
+
+  // `args` through the shell, as a user would type them.
+  CommandResult Run(const std::string& args) {
+    CommandResult r = RunCli(args, dir_);
+    std::filesystem::remove(dir_ / "stdout");
+    std::filesystem::remove(dir_ / "stderr");
+    return r;
+  }
+
+  // Starts the CLI with `args` (no shell), stdout and stderr to files in dir_,
+  // with this process's environment but for `env` ("NAME=value" each).
+  pid_t Start(const std::vector<std::string>& args, const std::vector<std::string>& env = {}) {
+    std::vector<std::string> argv_text = {HAIRCERES_CLI};
+    argv_text.insert(argv_text.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (std::string& a : argv_text) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    std::vector<std::string> env_text = env;
+    for (char** e = environ; *e; ++e) {
+      const std::string entry(*e);
+      const std::string name = entry.substr(0, entry.find('=') + 1);
+      if (std::none_of(env.begin(), env.end(), [&](const std::string& o) { return o.rfind(name, 0) == 0; })) {
+        env_text.push_back(entry);
+      }
+    }
+    std::vector<char*> envp;
+    for (std::string& e : env_text) envp.push_back(e.data());
+    envp.push_back(nullptr);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 1, (dir_ / "stdout").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&actions, 2, (dir_ / "stderr").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    pid_t pid = -1;
+    const int rc = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), envp.data());
+    posix_spawn_file_actions_destroy(&actions);
+    EXPECT_EQ(rc, 0) << "cannot start " << argv[0];
+    return rc == 0 ? pid : -1;
+  }
+
+  // Waits until the started process's stderr contains `text` (true), or it
+  // exits or `limit` passes (false).
+  bool WaitForStderr(pid_t pid, const std::string& text,
+                     std::chrono::seconds limit = std::chrono::seconds(300)) {
+    const auto end = std::chrono::steady_clock::now() + limit;
+    while (std::chrono::steady_clock::now() < end) {
+      if (ReadText(dir_ / "stderr").find(text) != std::string::npos) return true;
+      if (::waitpid(pid, nullptr, WNOHANG) == pid) return false;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return false;
+  }
+
+  // Waits for the started process to end; its exit status (-1 if killed).
+  CommandResult Finish(pid_t pid) {
+    int raw = 0;
+    CommandResult r;
+    if (::waitpid(pid, &raw, 0) == pid && WIFEXITED(raw)) r.status = WEXITSTATUS(raw);
+    r.out = ReadText(dir_ / "stdout");
+    r.err = ReadText(dir_ / "stderr");
+    return r;
+  }
+};
+
+// A CLI test on TinyScene(): in/tiny.json, in/truth.json (the seed truth) and
+// an empty out/.
+class TinySceneCliTest : public CliTest {
+ protected:
+  void SetUp() override {
+    CliTest::SetUp();
+    truth_ = Write("in/truth.json", FurParamsToJson(SeedTruth()).dump());
+    scene_ = Write("in/tiny.json", TinyScene().dump());
+    std::filesystem::create_directories(dir_ / "out");
+  }
+
+  std::string truth_, scene_;
+};
 
 // The message of the E that fn() throws, or a test failure if it throws none.
 template <typename E, typename Fn>

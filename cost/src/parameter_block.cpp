@@ -1,6 +1,7 @@
 #include "cost/parameter_block.h"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -42,15 +43,23 @@ FurParams<double> FurParamsFromJson(const nlohmann::json& j, const std::string& 
 }
 
 FurParams<double> LoadFurParams(const std::string& path) {
-  std::ifstream in(path);
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw ParamError(path + ": is a folder, not a parameter file");
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw ParamError(path + ": cannot open parameter file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return ParseFurParams(text.str(), path);
+}
+
+FurParams<double> ParseFurParams(const std::string& text, const std::string& source) {
   nlohmann::json j;
   try {
-    in >> j;
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
-    throw ParamError(path + ": malformed JSON (" + std::string(e.what()) + ")");
+    throw ParamError(source + ": malformed JSON (" + std::string(e.what()) + ")");
   }
-  return FurParamsFromJson(j, path);
+  return FurParamsFromJson(j, source);
 }
 
 nlohmann::json FurParamsToJson(const FurParams<double>& p) {

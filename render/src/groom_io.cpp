@@ -49,6 +49,7 @@
 
 #include <glog/logging.h>
 
+#include "render/atomic_file.h"
 #include "render/groom.h"
 
 #if defined(__BYTE_ORDER__) && __BYTE_ORDER__ != __ORDER_LITTLE_ENDIAN__
@@ -88,6 +89,7 @@ uint64_t CheckedAdd(uint64_t a, uint64_t b, const std::string& path) {
 
 std::vector<unsigned char> ReadFile(const std::string& path) {
   std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) Fail(path, "is a folder, not a groom file");
   if (!std::filesystem::is_regular_file(path, ec)) Fail(path, "no such file");
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) Fail(path, "cannot open for reading");
@@ -143,6 +145,10 @@ void ValidateOrFail(const Groom& groom, const std::string& path) {
   if (!problem.empty()) Fail(path, problem);
 }
 
+void CheckTfxRadius(float radius, const std::string& path) {
+  if (!std::isfinite(radius) || radius <= 0.0f) Fail(path, "invalid fiber radius " + std::to_string(radius));
+}
+
 std::string LowerExtension(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
@@ -151,8 +157,9 @@ std::string LowerExtension(const std::string& path) {
 
 }  // namespace
 
-Groom LoadHair(const std::string& path) {
-  const std::vector<unsigned char> bytes = ReadFile(path);
+Groom LoadHair(const std::string& path) { return ParseHair(ReadFile(path), path); }
+
+Groom ParseHair(const std::vector<unsigned char>& bytes, const std::string& path) {
   const ByteReader in(bytes, path);
   if (bytes.size() < 4 || std::memcmp(bytes.data(), "HAIR", 4) != 0) Fail(path, "bad magic (expected \"HAIR\")");
   in.Require(0, kHairHeaderSize, "header");
@@ -236,8 +243,8 @@ Groom LoadHair(const std::string& path) {
     }
     first += n;
   }
-  if (dropped > 0) LOG(WARNING) << path << ": dropped " << dropped << " single-point strands";
   if (groom.num_strands() == 0) Fail(path, "zero strands with two or more points");
+  if (dropped > 0) LOG(WARNING) << path << ": dropped " << dropped << " single-point strands";
   ValidateOrFail(groom, path);
   return groom;
 }
@@ -260,7 +267,10 @@ void SaveHair(const Groom& groom, const std::string& path) {
   char info[88] = {};
   std::strncpy(info, "written by hairceres", sizeof(info) - 1);
 
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  const std::string folder_problem = OutputFolderProblem(path);
+  if (!folder_problem.empty()) Fail(path, folder_problem);
+  AtomicFile file(path);
+  std::ofstream out(file.temp_path(), std::ios::binary | std::ios::trunc);
   if (!out) Fail(path, "cannot open for writing");
   auto put = [&out](const void* data, size_t size) { out.write(static_cast<const char*>(data), size); };
   put("HAIR", 4);
@@ -283,11 +293,16 @@ void SaveHair(const Groom& groom, const std::string& path) {
   }
   out.close();
   if (!out) Fail(path, "write error");
+  if (const std::error_code ec = file.Commit()) Fail(path, "cannot write: " + ec.message());
 }
 
 Groom LoadTfx(const std::string& path, float radius) {
-  if (!std::isfinite(radius) || radius <= 0.0f) Fail(path, "invalid fiber radius " + std::to_string(radius));
-  const std::vector<unsigned char> bytes = ReadFile(path);
+  CheckTfxRadius(radius, path);  // before reading a file that cannot be used
+  return ParseTfx(ReadFile(path), path, radius);
+}
+
+Groom ParseTfx(const std::vector<unsigned char>& bytes, const std::string& path, float radius) {
+  CheckTfxRadius(radius, path);
   const ByteReader in(bytes, path);
   if (bytes.size() < kTfxHeaderSize) {
     Fail(path, "truncated file: " + std::to_string(bytes.size()) + " bytes is shorter than the 160-byte header");

@@ -1,9 +1,6 @@
 #include "render/image_io.h"
 
-#include <unistd.h>
-
 #include <algorithm>
-#include <atomic>
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
@@ -16,6 +13,8 @@
 
 #include <OpenImageIO/imageio.h>
 #include <glog/logging.h>
+
+#include "render/atomic_file.h"
 
 namespace hairceres {
 namespace {
@@ -59,34 +58,6 @@ std::vector<std::string> Split(const std::string& s) {
   return parts;
 }
 
-// A unique name next to `path`: same folder (so that rename is atomic),
-// hidden, and not matching the final name.
-std::string TempPath(const std::string& path) {
-  static std::atomic<unsigned> counter{0};
-  const fs::path p(path);
-  const std::string name = "." + p.filename().string() + ".tmp" + std::to_string(::getpid()) + "_" +
-                           std::to_string(counter.fetch_add(1));
-  return (p.parent_path() / name).string();
-}
-
-// Removes the temporary file on scope exit unless released.
-class TempFileGuard {
- public:
-  explicit TempFileGuard(std::string path) : path_(std::move(path)) {}
-  ~TempFileGuard() {
-    if (!path_.empty()) {
-      std::error_code ignored;
-      fs::remove(path_, ignored);
-    }
-  }
-  void Release() { path_.clear(); }
-  TempFileGuard(const TempFileGuard&) = delete;
-  TempFileGuard& operator=(const TempFileGuard&) = delete;
-
- private:
-  std::string path_;
-};
-
 unsigned char ToByte(double v) {
   return static_cast<unsigned char>(std::lround(255.0 * std::clamp(v, 0.0, 1.0)));
 }
@@ -105,13 +76,6 @@ std::vector<unsigned char> ToneMapPng(const Image& image, double exposure) {
     bytes[i] = ToByte(alpha ? v : SrgbEncode(v));
   }
   return bytes;
-}
-
-void CheckFolder(const std::string& path) {
-  fs::path folder = fs::path(path).parent_path();
-  if (folder.empty()) folder = ".";
-  std::error_code ec;
-  if (!fs::is_directory(folder, ec)) Fail(path, "folder " + folder.string() + " does not exist");
 }
 
 struct RawImage {
@@ -223,7 +187,8 @@ void WriteImage(const std::string& path, const Image& image, const ImageWriteOpt
   if (!exr && n > 4) {
     Fail(path, "PNG holds 1 to 4 channels, the image has " + std::to_string(n) + " (write .exr)");
   }
-  CheckFolder(path);
+  const std::string folder_problem = OutputFolderProblem(path);
+  if (!folder_problem.empty()) Fail(path, folder_problem);
 
   ImageSpec spec(image.width, image.height, n, exr ? TypeDesc::FLOAT : TypeDesc::UINT8);
   spec.channelnames = image.channels;
@@ -241,9 +206,8 @@ void WriteImage(const std::string& path, const Image& image, const ImageWriteOpt
   // The plugin is chosen from the final name; the data goes to the temporary one.
   auto out = ImageOutput::create(path);
   if (!out) Fail(path, "no image writer: " + OneLine(OIIO::geterror()));
-  const std::string temp = TempPath(path);
-  TempFileGuard guard(temp);
-  if (!out->open(temp, spec)) Fail(path, "cannot write: " + OneLine(out->geterror()));
+  AtomicFile file(path);
+  if (!out->open(file.temp_path(), spec)) Fail(path, "cannot write: " + OneLine(out->geterror()));
   const bool wrote = exr ? out->write_image(TypeDesc::FLOAT, image.pixels.data())
                          : out->write_image(TypeDesc::UINT8, bytes.data());
   const std::string write_error = wrote ? "" : OneLine(out->geterror());
@@ -251,10 +215,9 @@ void WriteImage(const std::string& path, const Image& image, const ImageWriteOpt
   if (!wrote) Fail(path, "cannot write: " + write_error);
   if (!closed) Fail(path, "cannot write: " + OneLine(out->geterror()));
   out.reset();
-  std::error_code ec;
-  fs::rename(temp, path, ec);
-  if (ec) Fail(path, "cannot rename the temporary file into place: " + ec.message());
-  guard.Release();
+  if (const std::error_code ec = file.Commit()) {
+    Fail(path, "cannot rename the temporary file into place: " + ec.message());
+  }
 }
 
 Image ReadImage(const std::string& path) { return ReadRaw(path).image; }

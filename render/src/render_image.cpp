@@ -29,6 +29,7 @@ ImageRenderResult RenderViewImage(const PathTracer& tracer, const FurParams<doub
   tbb::enumerable_thread_specific<RenderCounters> counters;
   tbb::enumerable_thread_specific<PathRecord> records;
   std::atomic<int> rows_done{0};
+  std::atomic<bool> cancelled{false};
   std::mutex progress_mutex;
   const auto start = std::chrono::steady_clock::now();
   const int threads = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
@@ -38,6 +39,11 @@ ImageRenderResult RenderViewImage(const PathTracer& tracer, const FurParams<doub
       RenderCounters& c = counters.local();
       PathRecord& record = records.local();
       for (int x = 0; x < width; ++x) {
+        if (cancelled.load(std::memory_order_relaxed)) return;
+        if (options.cancelled && options.cancelled()) {
+          cancelled = true;
+          return;
+        }
         record.Clear();
         tracer.TracePixel(x, y, p, options.spp, options.seed, &record, &c);
         const size_t pixel = size_t(y) * width + x;
@@ -61,6 +67,7 @@ ImageRenderResult RenderViewImage(const PathTracer& tracer, const FurParams<doub
   result.trace_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   for (const RenderCounters& c : counters) result.counters.Add(c);
+  result.cancelled = cancelled;
   return result;
 }
 

@@ -596,18 +596,25 @@ SceneDescription ParseScene(const nlohmann::json& doc, const std::string& source
 }
 
 SceneDescription LoadScene(const std::string& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw SceneError(path + ": is a folder, not a scene file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw SceneError(path + ": cannot open scene file: " + std::strerror(errno));
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw SceneError(path + ": read error");
+  return ParseSceneText(text.str(), path, fs::path(path).parent_path().string());
+}
+
+SceneDescription ParseSceneText(const std::string& text, const std::string& source_name,
+                                const std::string& base_dir) {
   json doc;
   try {
-    doc = json::parse(text.str(), DuplicateKeyChecker(path));
+    doc = json::parse(text, DuplicateKeyChecker(source_name));
   } catch (const json::exception& e) {
-    throw SceneError(path + ": invalid JSON: " + e.what());
+    throw SceneError(source_name + ": invalid JSON: " + e.what());
   }
-  return ParseScene(doc, path, fs::path(path).parent_path().string());
+  return ParseScene(doc, source_name, base_dir);
 }
 
 Groom BuildGroom(const GroomSpec& spec) {

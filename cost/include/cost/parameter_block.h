@@ -52,6 +52,9 @@ FurParams<double> FurParamsFromJson(const nlohmann::json& j, const std::string& 
 // Reads and parses a parameter file; throws ParamError naming the file.
 FurParams<double> LoadFurParams(const std::string& path);
 
+// Parses a parameter file's text (LoadFurParams without the file).
+FurParams<double> ParseFurParams(const std::string& text, const std::string& source);
+
 nlohmann::json FurParamsToJson(const FurParams<double>& p);
 
 }  // namespace hairceres

@@ -97,6 +97,12 @@ void SaveHair(const Groom& groom, const std::string& path);
 inline constexpr float kDefaultTfxRadius = 3e-5f;
 Groom LoadTfx(const std::string& path, float radius = kDefaultTfxRadius);
 
+// The same parsers on a file's bytes already in memory (the fuzz targets use
+// them); `source` names the bytes in error messages.
+Groom ParseHair(const std::vector<unsigned char>& bytes, const std::string& source);
+Groom ParseTfx(const std::vector<unsigned char>& bytes, const std::string& source,
+               float radius = kDefaultTfxRadius);
+
 // Dispatches on the (case-insensitive) extension: .hair or .tfx.
 Groom LoadGroom(const std::string& path);
 

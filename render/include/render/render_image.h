@@ -17,6 +17,9 @@ struct ImageRenderOptions {
   bool derivatives = false;  // also the ten partial-derivative images
   // Called now and then with the fraction done (from one thread at a time).
   std::function<void(double)> progress;
+  // Polled before each pixel, from any thread: once it returns true the
+  // remaining pixels are skipped and the result is marked cancelled.
+  std::function<bool()> cancelled;
 };
 
 struct ImageRenderResult {
@@ -24,6 +27,7 @@ struct ImageRenderResult {
   Image derivatives;  // channels named after the parameters (if asked)
   RenderCounters counters;
   double trace_seconds = 0.0;  // tracing and evaluation together, wall
+  bool cancelled = false;      // some pixels were skipped: the images are incomplete
 };
 
 ImageRenderResult RenderViewImage(const PathTracer& tracer, const FurParams<double>& p,

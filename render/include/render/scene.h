@@ -188,6 +188,10 @@ struct SceneDescription {
 // folder. Throws SceneError.
 SceneDescription LoadScene(const std::string& path);
 
+// Parses and validates a scene file's text (LoadScene without the file).
+SceneDescription ParseSceneText(const std::string& text, const std::string& source_name,
+                                const std::string& base_dir);
+
 // Validates an already parsed document. `source_name` prefixes error messages
 // and becomes SceneDescription::path; relative paths resolve against
 // `base_dir` (empty: the current directory).

@@ -1,0 +1,35 @@
+// Ctrl-C (SIGINT) and SIGTERM while a command runs: the first asks it to stop
+// at the next safe point (it keeps every output it finished, writes what it
+// has, and exits 130); a second ends the process at once.
+#pragma once
+
+#include <stdexcept>
+
+namespace hairceres {
+
+inline constexpr int kInterruptedExitStatus = 130;  // 128 + SIGINT, as shells report it
+
+// Installs the handlers for its lifetime (and clears any earlier request).
+class InterruptHandler {
+ public:
+  InterruptHandler();
+  ~InterruptHandler();
+  InterruptHandler(const InterruptHandler&) = delete;
+  InterruptHandler& operator=(const InterruptHandler&) = delete;
+
+ private:
+  void (*previous_int_)(int);
+  void (*previous_term_)(int);
+};
+
+// True once a stop was requested. Safe from any thread.
+bool Interrupted();
+
+// Thrown where an interrupted command has nothing worth keeping (e.g. the
+// estimate's target render); main() reports it and exits 130.
+class Interruption : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+}  // namespace hairceres
