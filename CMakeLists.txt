@@ -9,6 +9,17 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -fno-math-errno)
 
+# Sanitize: the test suite under AddressSanitizer and UndefinedBehaviorSanitizer
+# (scripts/sanitize.sh). -O1 keeps it fast enough; any UB report is fatal.
+set(HAIRCERES_SANITIZE_FLAGS "-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all")
+set(CMAKE_CXX_FLAGS_SANITIZE "${HAIRCERES_SANITIZE_FLAGS}" CACHE STRING "Flags of the Sanitize build type")
+set(CMAKE_EXE_LINKER_FLAGS_SANITIZE "${HAIRCERES_SANITIZE_FLAGS}" CACHE STRING "Link flags of the Sanitize build type")
+# libFuzzer targets for the file parsers (tests/fuzz, scripts/fuzz.sh): clang only.
+option(HAIRCERES_FUZZ "Build the libFuzzer targets (clang)" OFF)
+if(HAIRCERES_FUZZ AND NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "HAIRCERES_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++)")
+endif()
+
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(glog REQUIRED)
 find_package(Ceres REQUIRED)
@@ -31,4 +42,7 @@ if(HAIRCERES_BUILD_TESTS)
   find_package(GTest REQUIRED)
   find_package(benchmark REQUIRED)
   add_subdirectory(tests)
+endif()
+if(HAIRCERES_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # One-step set-up for a fresh Debian 12 machine: installs the missing packages,
 # builds hairceres (Release) and then either runs the default estimation
-# (`run`) or the test suite (`test`). .ci/run calls `scripts/quickstart.sh test`.
+# (`run`) or the tests (`test`: the suite, then the suite again under ASan and
+# UBSan, then a short run of each fuzz target). .ci/run calls
+# `scripts/quickstart.sh test`.
 set -euo pipefail
 mode=${1:-run}
 case "$mode" in run|test) ;; *) echo "usage: scripts/quickstart.sh run|test" >&2; exit 2;; esac
@@ -9,7 +11,8 @@ cd "$(dirname "$0")/.."
 
 packages=(cmake ninja-build g++ pkg-config
   libceres-dev libembree-dev libeigen3-dev libopenimageio-dev libgoogle-glog-dev
-  libgtest-dev libbenchmark-dev libtbb-dev nlohmann-json3-dev libcli11-dev gnuplot-nox)
+  libgtest-dev libbenchmark-dev libtbb-dev nlohmann-json3-dev libcli11-dev gnuplot-nox
+  clang libclang-rt-14-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -33,4 +36,9 @@ if [ "$mode" = run ]; then
   "$build/src/hairceres" --solver lm --out out
 else
   ctest --test-dir "$build" --output-on-failure -j2
+  # The same suite under AddressSanitizer + UndefinedBehaviorSanitizer, then
+  # each fuzz target for a bounded time from its seed corpus (both in
+  # build-sanitize/, clang).
+  HAIRCERES_BUILD_DIR="$build" scripts/sanitize.sh
+  scripts/fuzz.sh "${HAIRCERES_FUZZ_SECONDS:-10}"
 fi

@@ -156,7 +156,10 @@ TEST_F(GroomFiles, GroomHairCorruptFilesThrow) {
   corrupt([](auto* b) { Poke<uint32_t>(b, 4, 0); }, "zero strands");
   corrupt([](auto* b) { Poke<uint32_t>(b, 8, 0xFFFFFFFFu); }, "");            // point count absurd
   corrupt([](auto* b) { Poke<uint32_t>(b, 8, 1000); }, "exceed file size");  // counts exceed file
-  corrupt([](auto* b) { Poke<uint32_t>(b, 4, 0xFFFFFFFFu); }, "exceed file size");
+  corrupt([](auto* b) { Poke<uint32_t>(b, 4, 0xFFFFFFFFu); }, "strands but only 5 points");
+  // Found by fuzz_hair: without a segments array, 4e9 strands once made the
+  // loader allocate 16 GB before comparing the counts.
+  corrupt([](auto* b) { Poke<uint32_t>(b, 4, 0xFFFF0002u), Poke<uint32_t>(b, 12, 0x2u); }, "strands but only");
   corrupt([](auto* b) { Poke<uint32_t>(b, 12, 0x80000002u); }, "flag");
   corrupt([](auto* b) { Poke<uint32_t>(b, 12, 0x1u); }, "no points");
   corrupt([](auto* b) { Poke<uint16_t>(b, 128, 3); }, "header says 5");  // segments disagree

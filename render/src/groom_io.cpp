@@ -171,6 +171,12 @@ Groom ParseHair(const std::vector<unsigned char>& bytes, const std::string& path
   const float default_thickness = in.Read<float>(20, "header");
 
   if (num_strands == 0) Fail(path, "zero strands");
+  // Every strand has at least one point; without a segments array nothing
+  // else bounds the strand count by the file's size (found by fuzz_hair).
+  if (num_strands > num_points) {
+    Fail(path, "corrupt header: " + std::to_string(num_strands) + " strands but only " +
+                   std::to_string(num_points) + " points");
+  }
   if (num_points > kMaxPoints) Fail(path, "corrupt header: point count " + std::to_string(num_points) + " too large");
   if (flags >> 5) Fail(path, "corrupt header: unknown flag bits set");
   if (!(flags & kHairFlagPoints)) Fail(path, "no points array (flag bit 1 clear)");

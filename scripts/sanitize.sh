@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# The test suite under AddressSanitizer + UndefinedBehaviorSanitizer: the
+# Sanitize build type (-O1 -g, any report fatal), built with clang in its own
+# folder (default build-sanitize; the fuzz targets of scripts/fuzz.sh share
+# it). Usage: scripts/sanitize.sh [--full] [extra ctest arguments]
+#
+# Without --full (CI), the longest Monte Carlo and table-sweep tests are left
+# out: under ASan each costs 40-120 s of a 2-core machine and repeats code
+# paths that shorter tests of the same suite already take (the medulla
+# simulation and table build: CMzIntegratesToOne..., BuildDoesNotDependOn...,
+# MedullaCache.*; fibre intersection: the other FiberScene tests; the
+# estimators and Ctrl-C: Interrupt.*, FurProblem.*, RenderViewImage.*).
+# A sanitizer finds a memory error on the first pass through a path, not on
+# the thousandth sample.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+long_tests='^(FiberScene\.ThinBentFiberHasExactSilhouette|MedullaProfiles\.(CNAndLbarMatchFreshAnalogSimulation|CMzMatchesFreshAnalogSimulation|AreNonNegativeAtNodes|JetDerivativesMatchCentralDifferences|SymmetryInPsiAndZe|ProfilesIntegrateToTheirScatteredFraction|CMzFollowsTheForwardPeakAtHighAnisotropy)|MedullaSampling\.SamplePhiFollowsPdfPhi|EstimateStart\..*|Interrupt\.RenderKeepsFinishedViewsAndLeavesNoPartialFile)$'
+exclude="^benchmark_smoke\$|$long_tests"
+if [ "${1:-}" = --full ]; then
+  exclude='^benchmark_smoke$'
+  shift
+fi
+build=${HAIRCERES_SANITIZE_BUILD_DIR:-build-sanitize}
+release_build=${HAIRCERES_BUILD_DIR:-build}
+
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Sanitize -DCMAKE_CXX_COMPILER=clang++ -DHAIRCERES_FUZZ=ON >/dev/null
+cmake --build "$build" -j"$(nproc)" --target hairceres_tests hairceres
+
+# The medulla profiles take ~40 s to simulate in Release and minutes under
+# ASan: reuse the Release build's cache when there is one (the simulator's own
+# tests still run here, on their small tables).
+mkdir -p "$build/cache"
+cp -n "$release_build"/cache/medulla_profiles_*.bin "$build/cache/" 2>/dev/null || true
+
+export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0:strict_string_checks=1}"
+export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
+# Never built here: the benchmarks (timing under ASan means nothing).
+ctest --test-dir "$build" -j2 --output-on-failure -E "$exclude" "$@"
