@@ -10,8 +10,9 @@ endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -fno-math-errno)
 
 # Sanitize: the test suite under AddressSanitizer and UndefinedBehaviorSanitizer
-# (scripts/sanitize.sh). -O1 keeps it fast enough; any UB report is fatal.
-set(HAIRCERES_SANITIZE_FLAGS "-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all")
+# (scripts/sanitize.sh). -O1 and line tables only (-g1: file:line in reports)
+# keep it fast enough; any UB report is fatal.
+set(HAIRCERES_SANITIZE_FLAGS "-O1 -g1 -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all")
 set(CMAKE_CXX_FLAGS_SANITIZE "${HAIRCERES_SANITIZE_FLAGS}" CACHE STRING "Flags of the Sanitize build type")
 set(CMAKE_EXE_LINKER_FLAGS_SANITIZE "${HAIRCERES_SANITIZE_FLAGS}" CACHE STRING "Link flags of the Sanitize build type")
 # libFuzzer targets for the file parsers (tests/fuzz, scripts/fuzz.sh): clang only.

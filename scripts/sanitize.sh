@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The test suite under AddressSanitizer + UndefinedBehaviorSanitizer: the
-# Sanitize build type (-O1 -g, any report fatal), built with clang in its own
+# Sanitize build type (-O1, line tables, any report fatal), built with clang in its own
 # folder (default build-sanitize; the fuzz targets of scripts/fuzz.sh share
-# it). Usage: scripts/sanitize.sh [--full] [extra ctest arguments]
+# it). Usage: scripts/sanitize.sh [--full] [extra gtest arguments]
 #
 # Without --full (CI), the longest Monte Carlo and table-sweep tests are left
 # out: under ASan each costs 40-120 s of a 2-core machine and repeats code
@@ -14,10 +14,11 @@
 # the thousandth sample.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-long_tests='^(FiberScene\.ThinBentFiberHasExactSilhouette|MedullaProfiles\.(CNAndLbarMatchFreshAnalogSimulation|CMzMatchesFreshAnalogSimulation|AreNonNegativeAtNodes|JetDerivativesMatchCentralDifferences|SymmetryInPsiAndZe|ProfilesIntegrateToTheirScatteredFraction|CMzFollowsTheForwardPeakAtHighAnisotropy)|MedullaSampling\.SamplePhiFollowsPdfPhi|EstimateStart\..*|Interrupt\.RenderKeepsFinishedViewsAndLeavesNoPartialFile)$'
-exclude="^benchmark_smoke\$|$long_tests"
+# gtest filter syntax: the long tests, left out without --full.
+long_tests='FiberScene.ThinBentFiberHasExactSilhouette:MedullaProfiles.CNAndLbarMatchFreshAnalogSimulation:MedullaProfiles.CMzMatchesFreshAnalogSimulation:MedullaProfiles.AreNonNegativeAtNodes:MedullaProfiles.JetDerivativesMatchCentralDifferences:MedullaProfiles.SymmetryInPsiAndZe:MedullaProfiles.ProfilesIntegrateToTheirScatteredFraction:MedullaProfiles.CMzFollowsTheForwardPeakAtHighAnisotropy:MedullaSampling.SamplePhiFollowsPdfPhi:EstimateStart.*:Interrupt.RenderKeepsFinishedViewsAndLeavesNoPartialFile'
+filter="-$long_tests"
 if [ "${1:-}" = --full ]; then
-  exclude='^benchmark_smoke$'
+  filter='*'
   shift
 fi
 build=${HAIRCERES_SANITIZE_BUILD_DIR:-build-sanitize}
@@ -34,5 +35,25 @@ cp -n "$release_build"/cache/medulla_profiles_*.bin "$build/cache/" 2>/dev/null 
 
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0:strict_string_checks=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
-# Never built here: the benchmarks (timing under ASan means nothing).
-ctest --test-dir "$build" -j2 --output-on-failure -E "$exclude" "$@"
+export HAIRCERES_CACHE_DIR="$(cd "$build" && pwd)/cache"
+# One gtest process per core, each running half of the tests (gtest
+# sharding), rather than ctest's process per test: under ASan a process
+# start costs 1-2 s, which for ~280 tests is more than the tests themselves.
+# The benchmarks are not built here (timing under ASan means nothing).
+shards=2
+pids=()
+for ((i = 0; i < shards; ++i)); do
+  GTEST_TOTAL_SHARDS=$shards GTEST_SHARD_INDEX=$i "$build/tests/hairceres_tests" --gtest_brief=1 \
+    --gtest_filter="$filter" "$@" >"$build/sanitize_shard$i.log" 2>&1 &
+  pids+=($!)
+done
+status=0
+for ((i = 0; i < shards; ++i)); do
+  if ! wait "${pids[$i]}"; then
+    status=1
+    echo "sanitize: shard $i failed:"
+    cat "$build/sanitize_shard$i.log"
+  fi
+  grep -h "tests ran\|PASSED\|SKIPPED\|FAILED" "$build/sanitize_shard$i.log" | sed "s/^/shard $i: /"
+done
+exit $status
