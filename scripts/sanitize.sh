@@ -9,13 +9,14 @@
 # paths that shorter tests of the same suite already take (the medulla
 # simulation and table build: CMzIntegratesToOne..., BuildDoesNotDependOn...,
 # MedullaCache.*; fibre intersection: the other FiberScene tests; the
-# estimators and Ctrl-C: Interrupt.*, FurProblem.*, RenderViewImage.*).
+# estimators end to end and Ctrl-C: Interrupt.*, FurProblem.*,
+# RenderViewImage.*).
 # A sanitizer finds a memory error on the first pass through a path, not on
 # the thousandth sample.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # gtest filter syntax: the long tests, left out without --full.
-long_tests='FiberScene.ThinBentFiberHasExactSilhouette:MedullaProfiles.CNAndLbarMatchFreshAnalogSimulation:MedullaProfiles.CMzMatchesFreshAnalogSimulation:MedullaProfiles.AreNonNegativeAtNodes:MedullaProfiles.JetDerivativesMatchCentralDifferences:MedullaProfiles.SymmetryInPsiAndZe:MedullaProfiles.ProfilesIntegrateToTheirScatteredFraction:MedullaProfiles.CMzFollowsTheForwardPeakAtHighAnisotropy:MedullaSampling.SamplePhiFollowsPdfPhi:EstimateStart.*:Interrupt.RenderKeepsFinishedViewsAndLeavesNoPartialFile'
+long_tests='FiberScene.ThinBentFiberHasExactSilhouette:MedullaProfiles.CNAndLbarMatchFreshAnalogSimulation:MedullaProfiles.CMzMatchesFreshAnalogSimulation:MedullaProfiles.AreNonNegativeAtNodes:MedullaProfiles.JetDerivativesMatchCentralDifferences:MedullaProfiles.SymmetryInPsiAndZe:MedullaProfiles.ProfilesIntegrateToTheirScatteredFraction:MedullaProfiles.CMzFollowsTheForwardPeakAtHighAnisotropy:MedullaSampling.SamplePhiFollowsPdfPhi:EstimateStart.*:EstimateTest.*:Interrupt.RenderKeepsFinishedViewsAndLeavesNoPartialFile'
 filter="-$long_tests"
 if [ "${1:-}" = --full ]; then
   filter='*'

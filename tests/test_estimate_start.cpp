@@ -103,13 +103,10 @@ class EstimateStart : public testing::TinySceneCliTest {
 // Every parameter on a bound, at the two opposite corners of the box.
 TEST_F(EstimateStart, OnTheBoundsWorks) { ExpectStartsOnTheBoundsWork(); }
 
-// Known failure, for the solver's owner (issue 7, item 4): with this truth,
-// LM from corner_b (alpha 10, beta_m 0.5, beta_n 60, eta 1.01, l 10, ...;
-// start loss 0.11) accepts, in its 4th outer iteration, a step to eta 2,
-// l 0.6 that the replayed residuals of the paths traced at the previous
-// iterate favour but whose fresh loss is 11 (final image_rel_mse 26). Enable
-// once LM rejects outer steps that raise the loss on fresh paths.
-TEST_F(EstimateStart, DISABLED_OnTheBoundsWorksForAnotherTruth) {
+// The same with a truth the project was not tuned for (LM from corner_b
+// drifted to a 100x worse fit here before its value and variation paths
+// were decorrelated).
+TEST_F(EstimateStart, OnTheBoundsWorksForAnotherTruth) {
   FurParams<double> truth;
   truth.v = {2.0, 8.0, 15.0, 1.55, 1.0, 0.5, 1.0, 1.0, 1.0, 0.3};
   UseTruth(truth);
