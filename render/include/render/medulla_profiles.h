@@ -315,6 +315,13 @@ class MedullaProfiles {
   void AllocateTables();  // also sets up the axis maps
   int NumG() const { return range_.g_lo == range_.g_hi ? 1 : settings_.n_g; }
   int StrideG() const { return NumG() == 1 ? 1 : NumG() + 2; }
+  // Where x falls on axis m (n >= 2): the grid interval, the position t in it
+  // and d(grid coordinate)/dx, zero outside [lo, hi] where x is clamped.
+  struct AxisLocation {
+    int interval;
+    double t, chain;
+  };
+  static inline AxisLocation Locate(const AxisMap& m, double x);
   inline AxisWeights InterpolatingWeights(const AxisMap& m, double x) const;
   // Local cubic (Catmull-Rom) interpolation of node values, C1, weights on the
   // nodes themselves (quadratic extrapolation at the ends folded in).
@@ -409,6 +416,18 @@ T MedullaProfiles::Clamp(const T& x, double lo, double hi) {
   return x;
 }
 
+MedullaProfiles::AxisLocation MedullaProfiles::Locate(const AxisMap& m, double x) {
+  const bool inside = x >= m.lo && x <= m.hi;  // false for NaN
+  const double xc = x > m.lo ? (x < m.hi ? x : m.hi) : m.lo;
+  double f, df;
+  m.Apply(xc, &f, &df);
+  AxisLocation at;
+  bool in_grid;
+  at.interval = LocateCubicBSplineInterval((f - m.offset) * m.scale, m.n, &at.t, &in_grid);
+  at.chain = inside ? df * m.scale : 0.0;
+  return at;
+}
+
 MedullaProfiles::AxisWeights MedullaProfiles::InterpolatingWeights(const AxisMap& m,
                                                                    double x) const {
   AxisWeights aw;
@@ -416,17 +435,11 @@ MedullaProfiles::AxisWeights MedullaProfiles::InterpolatingWeights(const AxisMap
     aw.count = 1;
     return aw;
   }
-  const bool inside = x >= m.lo && x <= m.hi;  // false for NaN
-  const double xc = x > m.lo ? (x < m.hi ? x : m.hi) : m.lo;
-  double f, df;
-  m.Apply(xc, &f, &df);
-  double t;
-  bool in_grid;
-  aw.base = LocateCubicBSplineInterval((f - m.offset) * m.scale, m.n, &t, &in_grid);
-  CubicBSplineWeights(t, aw.w);
-  CubicBSplineDerivativeWeights(t, aw.dw);
-  const double chain = inside ? df * m.scale : 0.0;
-  for (double& d : aw.dw) d *= chain;
+  const AxisLocation at = Locate(m, x);
+  aw.base = at.interval;
+  CubicBSplineWeights(at.t, aw.w);
+  CubicBSplineDerivativeWeights(at.t, aw.dw);
+  for (double& d : aw.dw) d *= at.chain;
   return aw;
 }
 
@@ -437,13 +450,9 @@ MedullaProfiles::AxisWeights MedullaProfiles::LocalCubicWeights(const AxisMap& m
     aw.count = 1;
     return aw;
   }
-  const bool inside = x >= m.lo && x <= m.hi;  // false for NaN
-  const double xc = x > m.lo ? (x < m.hi ? x : m.hi) : m.lo;
-  double f, df;
-  m.Apply(xc, &f, &df);
-  double t;
-  bool in_grid;
-  const int i = LocateCubicBSplineInterval((f - m.offset) * m.scale, m.n, &t, &in_grid);
+  const AxisLocation at = Locate(m, x);
+  const int i = at.interval;
+  const double t = at.t;
   // Catmull-Rom weights of the virtual nodes i - 1 .. i + 2 and their slopes.
   const double t2 = t * t, t3 = t2 * t;
   double cw[4] = {0.5 * (-t3 + 2.0 * t2 - t), 0.5 * (3.0 * t3 - 5.0 * t2 + 2.0),
@@ -474,8 +483,7 @@ MedullaProfiles::AxisWeights MedullaProfiles::LocalCubicWeights(const AxisMap& m
       aw.dw[node - aw.base] += cd[k];
     }
   }
-  const double chain = inside ? df * m.scale : 0.0;
-  for (double& d : aw.dw) d *= chain;
+  for (double& d : aw.dw) d *= at.chain;
   return aw;
 }
 
