@@ -43,6 +43,19 @@ constexpr double kRelativeFloor = 0.01;
 constexpr uint64_t kTargetSeed = 0x7a79e7;
 constexpr uint64_t kEvalSeed = 0xe7a1;
 
+// A render with a non-finite pixel: reported with its coordinates, never
+// written or averaged over.
+class NonFiniteRender : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Notes go into result.json and, as they happen, to the log.
+void AddNote(std::vector<std::string>* notes, std::string note) {
+  LOG(WARNING) << note;
+  notes->push_back(std::move(note));
+}
+
 double SecondsSince(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
@@ -138,6 +151,9 @@ Image RenderImageAt(const Experiment& e, int view, const FurParams<double>& p, i
   }
   std::fprintf(stderr, "\r%s %s (%d spp): done in %.1f s\n", what, name.c_str(), spp,
                r.trace_seconds);
+  if (r.num_non_finite > 0) {
+    throw NonFiniteRender(std::string(what) + " render, " + r.NonFiniteMessage(name));
+  }
   return std::move(r.radiance);
 }
 
@@ -180,7 +196,13 @@ void LoadTargets(const EstimateOptions& o, Experiment* e) {
         LOG(WARNING) << "Re-rendering the unreadable cached target " << cached;
       }
     }
-    Image target = RenderImageAt(*e, int(v), *e->truth, o.target_spp, kTargetSeed, "target");
+    Image target = [&] {
+      try {
+        return RenderImageAt(*e, int(v), *e->truth, o.target_spp, kTargetSeed, "target");
+      } catch (const NonFiniteRender& err) {
+        throw InputError(e->setup.scene.path + ": " + err.what() + " at the truth");
+      }
+    }();
     std::error_code ec;
     fs::create_directories(cache_dir, ec);
     try {
@@ -236,6 +258,18 @@ std::vector<std::shared_ptr<const PathRecord>> TracePixels(const Experiment& e,
 }
 
 double RelativeWeight(double target) { return 1.0 / (target * target + kRelativeFloor); }
+
+std::vector<std::string> ViewNames(const Experiment& e) {
+  std::vector<std::string> names;
+  for (const View& view : e.setup.scene.views) names.push_back(view.name);
+  return names;
+}
+
+// "view 'front' pixel (12, 30)".
+std::string DescribePixel(const Experiment& e, const PixelRef& px) {
+  return "view '" + e.setup.scene.views[px.view].name + "' pixel (" + std::to_string(px.x) + ", " +
+         std::to_string(px.y) + ")";
+}
 
 struct HistoryRow {
   double seconds;
@@ -331,6 +365,8 @@ SolveResult SolveLm(const EstimateOptions& o, const Experiment& e) {
     // estimates (t - I)^2 + Var I_V; the variance is subtracted with the
     // variation paths' independent estimate, (t - I_V)(t - I_A) being unbiased.
     double loss = 0.0;
+    NonFiniteLog non_finite;
+    const std::string iteration = "outer iteration " + std::to_string(k) + ": ";
     for (size_t j = 0; j < pixels.size(); ++j) {
       const double value = ReplayPath(*value_paths[j], x, e.setup.config);
       const double variation_at_x = ReplayPath(*variation_paths[j], x, e.setup.config);
@@ -338,9 +374,18 @@ SolveResult SolveLm(const EstimateOptions& o, const Experiment& e) {
       // The metric's weight 1 / (level^2 + 0.01) (see PixelRef::level).
       const double weight =
           drawn[j].weight * RelativeWeight(pixels[j].level) / double(pixels.size());
-      loss += weight * (t - value) * (t - variation_at_x);
+      const double term = weight * (t - value) * (t - variation_at_x);
+      if (!std::isfinite(term)) {
+        AddNote(&result.notes, iteration + DescribePixel(e, pixels[j]) +
+                                   " has a non-finite estimate or error at the current parameters"
+                                   " (value " + std::to_string(value) + ", " +
+                                   std::to_string(variation_at_x) + "); left out of this subset");
+        continue;
+      }
+      loss += term;
       problem.AddResidualBlock(new PixelResidual(variation_paths[j], t + variation_at_x - value,
-                                                 std::sqrt(weight), e.setup.config),
+                                                 std::sqrt(weight), e.setup.config, pixels[j],
+                                                 &non_finite),
                                nullptr, y.v.data());
     }
     // The box trust region: replayed paths stay good estimators only near
@@ -357,7 +402,12 @@ SolveResult SolveLm(const EstimateOptions& o, const Experiment& e) {
     options.logging_type = ceres::SILENT;
     options.callbacks.push_back(&stop);
     ceres::Solver::Summary summary;
-    ceres::Solve(options, &problem, &summary);
+    if (problem.NumResidualBlocks() > 0) ceres::Solve(options, &problem, &summary);
+    // Ceres rejects every trial step with a non-finite residual or Jacobian.
+    if (non_finite.count() > 0) {
+      AddNote(&result.notes, iteration + "no step taken where residuals or Jacobians were "
+                                         "non-finite: " + non_finite.Summary(ViewNames(e)));
+    }
     result.history.push_back({SecondsSince(start), loss, x});
     PrintProgress("lm", k, loss, SecondsSince(start));
     VLOG(1) << "trace " << trace_seconds << " s, solve " << summary.total_time_in_seconds
@@ -365,20 +415,19 @@ SolveResult SolveLm(const EstimateOptions& o, const Experiment& e) {
             << summary.num_successful_steps << " successful), cost " << summary.initial_cost
             << " -> " << summary.final_cost;
     if (summary.termination_type == ceres::USER_FAILURE) {
-      result.notes.push_back("outer iteration " + std::to_string(k) + ": " + summary.message);
+      AddNote(&result.notes, iteration + summary.message);
     }
     bool finite = true;
     for (double v : y.v) finite = finite && std::isfinite(v);
     if (!finite) {
-      result.notes.push_back("outer iteration " + std::to_string(k) +
-                             ": non-finite step rejected");
+      AddNote(&result.notes, iteration + "non-finite step rejected");
       continue;
     }
     x = y;
     iterates.push_back(x);
     ++result.iterations;
     if (TailHasSettled(iterates, e.fixed, o.lm_settle_window, o.lm_settle_tolerance)) {
-      result.notes.push_back("settled after " + std::to_string(k + 1) + " outer iterations");
+      AddNote(&result.notes, "settled after " + std::to_string(k + 1) + " outer iterations");
       break;
     }
   }
@@ -431,7 +480,15 @@ SolveResult SolveAdam(const EstimateOptions& o, const Experiment& e) {
       const double value = ReplayPath(*radiance[j], x, config);
       const Jet10 d = ReplayPath(*derivative[j], xj, config);
       const double r = pixels[j].target - value;
-      loss += r * r * RelativeWeight(pixels[j].level) / double(pixels.size());
+      const double term = r * r * RelativeWeight(pixels[j].level) / double(pixels.size());
+      bool finite = std::isfinite(term) && std::isfinite(d.a);
+      for (int i = 0; i < kNumFurParams; ++i) finite = finite && std::isfinite(r * d.v[i]);
+      if (!finite) {
+        AddNote(&result.notes, "step " + std::to_string(step) + ": " + DescribePixel(e, pixels[j]) +
+                                   " has a non-finite estimate or derivative; left out of this step");
+        continue;
+      }
+      loss += term;
       for (int i = 0; i < kNumFurParams; ++i) grad[i] += -2.0 * r * d.v[i] / double(pixels.size());
     }
     result.history.push_back({SecondsSince(start), loss, x});
@@ -439,7 +496,7 @@ SolveResult SolveAdam(const EstimateOptions& o, const Experiment& e) {
     bool finite = true;
     for (double g : grad) finite = finite && std::isfinite(g);
     if (!finite) {
-      result.notes.push_back("step " + std::to_string(step) + ": non-finite gradient rejected");
+      AddNote(&result.notes, "step " + std::to_string(step) + ": non-finite gradient rejected");
       continue;
     }
     const double t = step + 1.0;
@@ -467,7 +524,8 @@ SolveResult SolveAdam(const EstimateOptions& o, const Experiment& e) {
 std::array<std::optional<double>, kNumFurParams> Uncertainty(const EstimateOptions& o,
                                                              const Experiment& e,
                                                              const FurParams<double>& p,
-                                                             std::vector<std::string>* undetermined) {
+                                                             std::vector<std::string>* undetermined,
+                                                             std::vector<std::string>* notes) {
   std::array<std::optional<double>, kNumFurParams> sd;
   const PixelSampler sampler(e.pool, PixelSampling::kUniform);
   Rng rng(HashSeed(o.seed, {0x31}));
@@ -478,11 +536,19 @@ std::array<std::optional<double>, kNumFurParams> Uncertainty(const EstimateOptio
   const auto records = TracePixels(e, pixels, p, o.lm_deriv_spp, HashSeed(o.seed, {0x32}));
   FurParams<double> y = p;
   ceres::Problem problem;
+  NonFiniteLog non_finite;
   for (size_t j = 0; j < pixels.size(); ++j) {
     const double scale = std::sqrt(RelativeWeight(pixels[j].level) / double(pixels.size()));
-    problem.AddResidualBlock(new PixelResidual(records[j], pixels[j].target, scale, e.setup.config),
+    problem.AddResidualBlock(new PixelResidual(records[j], pixels[j].target, scale, e.setup.config,
+                                               pixels[j], &non_finite),
                              nullptr, y.v.data());
   }
+  // A non-finite pixel makes the covariance fail: say which one.
+  const auto report_non_finite = [&] {
+    if (non_finite.count() > 0) {
+      AddNote(notes, "uncertainty not computed: " + non_finite.Summary(ViewNames(e)));
+    }
+  };
   ConfigureFurParameterBlock(&problem, y.v.data(), e.fixed);
   if (int(e.fixed.size()) == kNumFurParams) return sd;
 
@@ -491,7 +557,10 @@ std::array<std::optional<double>, kNumFurParams> Uncertainty(const EstimateOptio
   ceres::CRSMatrix crs;
   std::vector<double> residuals;
   ceres::Problem::EvaluateOptions eval;
-  problem.Evaluate(eval, &cost, &residuals, nullptr, &crs);
+  if (!problem.Evaluate(eval, &cost, &residuals, nullptr, &crs)) {
+    report_non_finite();
+    return sd;
+  }
   std::vector<int> free;
   for (int i = 0; i < kNumFurParams; ++i) {
     if (!std::binary_search(e.fixed.begin(), e.fixed.end(), i)) free.push_back(i);
@@ -525,7 +594,10 @@ std::array<std::optional<double>, kNumFurParams> Uncertainty(const EstimateOptio
   cov_options.num_threads = e.setup.threads;
   ceres::Covariance covariance(cov_options);
   std::vector<std::pair<const double*, const double*>> blocks = {{y.v.data(), y.v.data()}};
-  if (!covariance.Compute(blocks, &problem)) return sd;
+  if (!covariance.Compute(blocks, &problem)) {
+    report_non_finite();
+    return sd;
+  }
   double c[kNumFurParams * kNumFurParams];
   covariance.GetCovarianceBlock(y.v.data(), y.v.data(), c);
   // Ceres assumes unit residual variance; scale by the residuals' own.
@@ -645,7 +717,6 @@ int RunEstimate(const EstimateOptions& o) {
                e.setup.scene.views.size());
 
   SolveResult result = o.solver == "adam" ? SolveAdam(o, e) : SolveLm(o, e);
-  for (const std::string& note : result.notes) LOG(WARNING) << note;
 
   // Final evaluation: render at the estimate (and at the initial values, for
   // comparison) with their own seed; the relative error against the target
@@ -654,10 +725,19 @@ int RunEstimate(const EstimateOptions& o) {
   std::optional<double> rel_mse, init_rel_mse;
   std::array<std::optional<double>, kNumFurParams> sd;
   std::vector<std::string> undetermined;
+  // A render with a non-finite pixel is not written; a note names the pixel.
+  const auto evaluate = [&](const FurParams<double>& p, const char* stem,
+                            std::optional<double>* rel) {
+    try {
+      rel->emplace(EvaluateAndWrite(e, p, o.eval_spp, out, stem));
+    } catch (const NonFiniteRender& err) {
+      AddNote(&result.notes, std::string(err.what()) + "; not written");
+    }
+  };
   if (!result.interrupted) try {
-    init_rel_mse = EvaluateAndWrite(e, e.init, o.eval_spp, out, "initial");
-    rel_mse = EvaluateAndWrite(e, result.params, o.eval_spp, out, "estimate");
-    sd = Uncertainty(o, e, result.params, &undetermined);
+    evaluate(e.init, "initial", &init_rel_mse);
+    evaluate(result.params, "estimate", &rel_mse);
+    sd = Uncertainty(o, e, result.params, &undetermined, &result.notes);
     if (!undetermined.empty()) {
       std::string names;
       for (const std::string& n : undetermined) names += (names.empty() ? "" : ", ") + n;
@@ -720,10 +800,11 @@ int RunEstimate(const EstimateOptions& o) {
   if (!result.notes.empty()) j["notes"] = result.notes;
   WriteFileAtomically((out / "result.json").string(), j.dump(2) + "\n");
 
+  const std::string rel_mse_text = j["image_rel_mse"].is_null() ? "not evaluated"
+                                                                : j["image_rel_mse"].dump();
   std::fprintf(stderr, "%s: %d iterations in %.1f s%s; image_rel_mse %s; wrote %s\n",
                o.solver.c_str(), result.iterations, result.wall_seconds,
-               result.interrupted ? " (interrupted)" : "",
-               rel_mse ? std::to_string(*rel_mse).c_str() : "not evaluated",
+               result.interrupted ? " (interrupted)" : "", rel_mse_text.c_str(),
                (out / "result.json").string().c_str());
   return result.interrupted ? kInterruptedExitStatus : 0;
 }

@@ -129,6 +129,11 @@ int RunRenderCommand(const RenderCommandOptions& o) {
       return kInterruptedExitStatus;
     }
     std::fprintf(stderr, "\rrender %s: done in %.2f s\n", view.name.c_str(), result.trace_seconds);
+    if (result.num_non_finite > 0) {
+      // Never hand back a NaN: the image is not written.
+      throw InputError(o.scene_path + ": " + result.NonFiniteMessage(view.name) + " with " +
+                       o.params_path + "; nothing written for this view");
+    }
     const auto write_start = std::chrono::steady_clock::now();
     ImageWriteOptions write_options;
     write_options.exposure = o.exposure;

@@ -323,6 +323,51 @@ TEST_F(BadInput, BadTargetImages) {
   ExpectBadInput(Run(Estimate("--scene " + Scene(away) + " --target " + good_path)), {"covers no pixel"});
 }
 
+// Lights so strong that every estimate overflows: a pixel whose estimate is
+// not finite is reported with its coordinates, never written, averaged over
+// or dropped silently (issue 7, item 4).
+TEST_F(BadInput, NonFinitePixelsAreReportedWithTheirCoordinates) {
+  json doc = TinyScene();
+  doc["views"][0]["lights"][0]["irradiance"] = 1e308;
+  const std::string scene = Scene(doc, "in/overflow.json");
+  // Progress lines come first; the error is the last line.
+  const auto expect_failure = [&](const CommandResult& r, const std::vector<std::string>& fragments) {
+    EXPECT_EQ(r.status, 2) << r.err;
+    const std::string last = r.err.substr(r.err.rfind('\n', r.err.size() - 2) + 1);
+    for (const std::string& f : fragments) EXPECT_NE(last.find(f), std::string::npos) << f << " in " << r.err;
+    EXPECT_EQ(Listing(dir_ / "out"), std::vector<std::string>{}) << r.err;
+  };
+  expect_failure(Run(Render(scene)), {scene, "view 'a': pixel (", "non-finite estimate"});
+  expect_failure(Run(Estimate("--scene " + scene + " --truth " + truth_)),
+                 {scene, "target render", "pixel (", "at the truth"});
+
+  // With a finite target the estimate runs, and says which pixels it left out.
+  Image target(8, 8, {"Y"});
+  for (float& v : target.pixels) v = 0.5f;
+  const std::string target_path = (dir_ / "in" / "target.exr").string();
+  WriteImage(target_path, target);
+  const CommandResult r = Run(Estimate("--scene " + scene + " --target " + target_path));
+  ASSERT_EQ(r.status, 0) << r.err;
+  const json result = json::parse(testing::ReadText(Out("est") + "/result.json"));
+  EXPECT_TRUE(result["image_rel_mse"].is_null());
+  for (const json& v : result["params"]) EXPECT_TRUE(v.is_number()) << result.dump();
+  const std::string notes = result["notes"].dump();
+  EXPECT_NE(notes.find("outer iteration 0: view 'a' pixel ("), std::string::npos) << notes;
+  EXPECT_NE(notes.find("left out of this subset"), std::string::npos) << notes;
+  EXPECT_NE(notes.find("estimate render, view 'a': pixel ("), std::string::npos) << notes;
+  EXPECT_FALSE(fs::exists(Out("est") + "/estimate.exr"));
+  EXPECT_NE(r.err.find("left out of this subset"), std::string::npos) << r.err;
+  // So does Adam.
+  const CommandResult adam = Run("--solver adam --adam-steps 1 --batch 4 --spp 2 --deriv-spp 2 "
+                                 "--eval-spp 4 --scene " + scene + " --target " + target_path +
+                                 " --out " + Out("adam"));
+  ASSERT_EQ(adam.status, 0) << adam.err;
+  const std::string adam_notes =
+      json::parse(testing::ReadText(Out("adam") + "/result.json"))["notes"].dump();
+  EXPECT_NE(adam_notes.find("step 0: view 'a' pixel ("), std::string::npos) << adam_notes;
+  EXPECT_NE(adam_notes.find("left out of this step"), std::string::npos) << adam_notes;
+}
+
 TEST_F(BadInput, UnwritableOutputs) {
   const std::string missing_folder = Out("missing/img.exr");
   ExpectBadInput(Run("render --scene " + scene_ + " --params " + truth_ + " -o " + missing_folder),

@@ -94,6 +94,100 @@ TEST(PixelResidual, NonFiniteValuesAreRejected) {
   double* jacobians[] = {j};
   EXPECT_FALSE(cost.Evaluate(blocks, &r, nullptr));
   EXPECT_FALSE(cost.Evaluate(blocks, &r, jacobians));
+
+  // With a log, each failure is recorded under the pixel's coordinates.
+  NonFiniteLog log;
+  const PixelResidual logged(record, 0.3, 1.0, config, PixelRef{1, 12, 30}, &log);
+  EXPECT_FALSE(logged.Evaluate(blocks, &r, nullptr));
+  EXPECT_FALSE(logged.Evaluate(blocks, &r, jacobians));
+  ASSERT_EQ(log.count(), 2);
+  EXPECT_EQ(log.entries()[0].pixel.x, 12);
+  EXPECT_EQ(log.entries()[0].pixel.y, 30);
+  EXPECT_EQ(log.Summary({"front", "side"}),
+            "2 non-finite evaluations: view 'side' pixel (12, 30) residual, "
+            "view 'side' pixel (12, 30) residual");
+}
+
+// A trial step whose residual overflows is rejected, logged and never taken.
+// The pixel is one path through eight fibres by transmission (TT) through an
+// absorbing cortex, so its value falls like exp(-c sigma_c_a) with a large c:
+// toward a target far above it, the linearised step overshoots toward
+// sigma_c_a = 0, where the value overflows.
+TEST(PixelResidual, OverflowingTrialStepsAreRejectedAndLogged) {
+  const BcsdfConfig config{&DefaultTestProfiles(), kAllLobes};
+  FurParams<double> x = SeedInitial();
+  x[kKappa] = 0.1;  // the path misses the medulla (|h| = 0.5)
+  x[kSigmaCA] = 6.0;
+  using Jet10 = ceres::Jet<double, kNumFurParams>;
+  const auto jets = [](const FurParams<double>& p) {
+    FurParams<Jet10> j;
+    for (int i = 0; i < kNumFurParams; ++i) j[i] = Jet10(p[i], i);
+    return j;
+  };
+  // The TT direction: where a single fibre's value is most sensitive to
+  // absorption.
+  PathRecord one;
+  one.num_paths = 1;
+  one.ops = {PathOp::AtVertex(0.2, 0.5), PathOp::Connect(-0.2, 0.0, 1.0), PathOp::PathEnd()};
+  double phi_tt = 0.0, s_tt = 0.0, sensitivity = 0.0;
+  for (int k = 0; k < 720; ++k) {
+    const double phi = -kPi + (k + 0.5) * kPi / 360.0;
+    one.ops[1] = PathOp::Connect(-0.2, phi, 1.0);
+    const Jet10 v = ReplayPath(one, jets(x), config);
+    if (v.a > 1e-200 && -v.v[kSigmaCA] / v.a > sensitivity) {
+      sensitivity = -v.v[kSigmaCA] / v.a;
+      phi_tt = phi;
+      s_tt = v.a;
+    }
+  }
+  ASSERT_GT(sensitivity, 1.0);
+  // Each continuation's factor cancels its fibre's value at the start.
+  constexpr int kFibres = 8;
+  auto record = std::make_shared<PathRecord>();
+  record->num_paths = 1;
+  for (int k = 0; k < kFibres; ++k) {
+    record->ops.push_back(PathOp::AtVertex(0.2, 0.5));
+    record->ops.push_back(k + 1 < kFibres ? PathOp::Continue(-0.2, phi_tt, 1.0 / s_tt)
+                                          : PathOp::Connect(-0.2, phi_tt, 1e290 / s_tt));
+  }
+  record->ops.push_back(PathOp::PathEnd());
+  const Jet10 value = ReplayPath(*record, jets(x), config);
+  ASSERT_NEAR(value.a, 1e290, 1e280);
+  // At sigma_c_a = 0 the value would be e^(6 * 8) = 7e20 times larger or
+  // more, beyond the largest double.
+  ASSERT_LT(value.v[kSigmaCA] / value.a, -kFibres * 1.0);
+
+  NonFiniteLog log;
+  const FurParams<double> start = x;
+  ceres::Problem problem;
+  // Scaled so that residuals and cost stay finite until the value overflows.
+  problem.AddResidualBlock(
+      new PixelResidual(record, 1.7e308, 1e-290, config, PixelRef{0, 5, 7}, &log), nullptr,
+      x.v.data());
+  std::vector<int> fixed;
+  for (int i = 0; i < kNumFurParams; ++i) {
+    if (i != kSigmaCA) fixed.push_back(i);
+  }
+  ConfigureFurParameterBlock(&problem, x.v.data(), fixed);
+  ceres::Solver::Options options;
+  options.max_num_iterations = 20;
+  options.linear_solver_type = ceres::DENSE_QR;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  EXPECT_GT(log.count(), 0) << summary.FullReport();
+  ASSERT_FALSE(log.entries().empty());
+  EXPECT_EQ(log.entries()[0].pixel.x, 5);
+  EXPECT_EQ(log.entries()[0].pixel.y, 7);
+  EXPECT_GT(summary.num_unsuccessful_steps, 0);
+  // What was taken is finite and lowers the cost.
+  EXPECT_TRUE(std::isfinite(x[kSigmaCA]));
+  EXPECT_TRUE(std::isfinite(summary.final_cost));
+  EXPECT_LE(summary.final_cost, summary.initial_cost);
+  EXPECT_LT(x[kSigmaCA], start[kSigmaCA]);
+  EXPECT_GE(x[kSigmaCA], 0.0);
+  const double* blocks[] = {x.v.data()};
+  double r = 0.0;
+  EXPECT_TRUE(PixelResidual(record, 1.7e308, 1e-290, config).Evaluate(blocks, &r, nullptr));
 }
 
 // LM on a problem with bounds keeps every parameter inside them, and frozen

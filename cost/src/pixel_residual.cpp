@@ -1,15 +1,54 @@
 #include "cost/pixel_residual.h"
 
 #include <cmath>
+#include <sstream>
 
 #include <ceres/jet.h>
 #include <glog/logging.h>
 
 namespace hairceres {
 
+void NonFiniteLog::Record(const PixelRef& pixel, bool jacobian) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++count_;
+  if (int(entries_.size()) < kKeptEntries) entries_.push_back({pixel, jacobian});
+}
+
+std::vector<NonFiniteLog::Entry> NonFiniteLog::entries() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return entries_;
+}
+
+int NonFiniteLog::count() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return count_;
+}
+
+std::string NonFiniteLog::Summary(const std::vector<std::string>& view_names) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (count_ == 0) return "";
+  std::ostringstream s;
+  s << count_ << " non-finite evaluation" << (count_ == 1 ? "" : "s") << ":";
+  for (size_t k = 0; k < entries_.size(); ++k) {
+    const Entry& e = entries_[k];
+    const int v = e.pixel.view;
+    s << (k ? ", " : " ") << "view '"
+      << (v >= 0 && v < int(view_names.size()) ? view_names[v] : std::to_string(v)) << "' pixel ("<< e.pixel.x << ", "
+      << e.pixel.y << ") " << (e.jacobian ? "Jacobian" : "residual");
+  }
+  if (count_ > int(entries_.size())) s << ", ...";
+  return s.str();
+}
+
 PixelResidual::PixelResidual(std::shared_ptr<const PathRecord> record, double target,
-                             double scale, const BcsdfConfig& config)
-    : record_(std::move(record)), target_(target), scale_(scale), config_(config) {
+                             double scale, const BcsdfConfig& config, const PixelRef& pixel,
+                             NonFiniteLog* log)
+    : record_(std::move(record)),
+      target_(target),
+      scale_(scale),
+      config_(config),
+      pixel_(pixel),
+      log_(log) {
   CHECK(record_ != nullptr);
   CHECK(std::isfinite(target_));
   CHECK(std::isfinite(scale_) && scale_ >= 0.0);
@@ -26,18 +65,22 @@ bool PixelResidual::Evaluate(double const* const* parameters, double* residuals,
     const double value = Luminance(FurParams<double>::FromArray(x));
     residuals[0] = scale_ * (target_ - value);
     // A non-finite residual makes Ceres reject the step instead of taking it.
-    return std::isfinite(residuals[0]);
+    const bool finite = std::isfinite(residuals[0]);
+    if (!finite && log_ != nullptr) log_->Record(pixel_, false);
+    return finite;
   }
   using Jet10 = ceres::Jet<double, kNumFurParams>;
   FurParams<Jet10> p;
   for (int i = 0; i < kNumFurParams; ++i) p[i] = Jet10(x[i], i);
   const Jet10 value = ReplayPath(*record_, p, config_);
   residuals[0] = scale_ * (target_ - value.a);
-  bool finite = std::isfinite(residuals[0]);
+  const bool residual_finite = std::isfinite(residuals[0]);
+  bool finite = residual_finite;
   for (int i = 0; i < kNumFurParams; ++i) {
     jacobians[0][i] = -scale_ * value.v[i];
     finite = finite && std::isfinite(jacobians[0][i]);
   }
+  if (!finite && log_ != nullptr) log_->Record(pixel_, residual_finite);
   return finite;
 }
 

@@ -1,8 +1,11 @@
 #include "render/render_image.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <mutex>
+#include <sstream>
 
 #include <ceres/jet.h>
 #include <glog/logging.h>
@@ -12,6 +15,16 @@
 #include <tbb/task_arena.h>
 
 namespace hairceres {
+
+std::string ImageRenderResult::NonFiniteMessage(const std::string& view_name) const {
+  if (num_non_finite == 0) return "";
+  const auto [x, y] = non_finite_pixels.front();
+  std::ostringstream s;
+  s << "view '" << view_name << "': pixel (" << x << ", " << y << ") has a non-finite estimate ("
+    << radiance.at(x, y, 0) << ")";
+  if (num_non_finite > 1) s << ", and " << num_non_finite - 1 << " more";
+  return s.str();
+}
 
 ImageRenderResult RenderViewImage(const PathTracer& tracer, const FurParams<double>& p,
                                   const BcsdfConfig& config, const ImageRenderOptions& options) {
@@ -30,7 +43,7 @@ ImageRenderResult RenderViewImage(const PathTracer& tracer, const FurParams<doub
   tbb::enumerable_thread_specific<PathRecord> records;
   std::atomic<int> rows_done{0};
   std::atomic<bool> cancelled{false};
-  std::mutex progress_mutex;
+  std::mutex progress_mutex, non_finite_mutex;
   const auto start = std::chrono::steady_clock::now();
   const int threads = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
   tbb::task_arena arena(threads);
@@ -56,6 +69,15 @@ ImageRenderResult RenderViewImage(const PathTracer& tracer, const FurParams<doub
         } else {
           result.radiance.pixels[pixel] = float(ReplayPath(record, p, config));
         }
+        bool finite = std::isfinite(result.radiance.pixels[pixel]);
+        for (int i = 0; options.derivatives && i < kNumFurParams; ++i) {
+          finite = finite && std::isfinite(result.derivatives.pixels[pixel * kNumFurParams + i]);
+        }
+        if (!finite) {
+          std::lock_guard<std::mutex> lock(non_finite_mutex);
+          ++result.num_non_finite;
+          result.non_finite_pixels.push_back({x, y});
+        }
       }
       const int done = ++rows_done;
       if (options.progress && progress_mutex.try_lock()) {
@@ -67,6 +89,10 @@ ImageRenderResult RenderViewImage(const PathTracer& tracer, const FurParams<doub
   result.trace_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   for (const RenderCounters& c : counters) result.counters.Add(c);
+  // Rows finish in any order; report the first ones in row order.
+  std::sort(result.non_finite_pixels.begin(), result.non_finite_pixels.end(),
+            [](const auto& a, const auto& b) { return a[1] != b[1] ? a[1] < b[1] : a[0] < b[0]; });
+  if (result.non_finite_pixels.size() > 8) result.non_finite_pixels.resize(8);
   result.cancelled = cancelled;
   return result;
 }

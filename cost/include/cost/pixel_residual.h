@@ -5,20 +5,53 @@
 #pragma once
 
 #include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
 
 #include <ceres/sized_cost_function.h>
 
+#include "cost/pixel_sampling.h"
 #include "render/path_record.h"
 
 namespace hairceres {
+
+// The pixels whose residual or Jacobian came out non-finite. Ceres rejects a
+// trial step when an evaluation fails; this log names the pixels behind each
+// rejection, so that none is dropped silently. Thread-safe: Ceres evaluates
+// residual blocks in parallel.
+class NonFiniteLog {
+ public:
+  struct Entry {
+    PixelRef pixel;
+    bool jacobian = false;  // the Jacobian (not the residual) was non-finite
+  };
+
+  void Record(const PixelRef& pixel, bool jacobian);
+  // The first kKeptEntries failures (all of them are counted).
+  std::vector<Entry> entries() const;
+  int count() const;
+  // "3 non-finite evaluations: view 'front' pixel (12, 30) residual, ..." (views
+  // by name where `view_names` has them); empty when none.
+  std::string Summary(const std::vector<std::string>& view_names = {}) const;
+
+  static constexpr int kKeptEntries = 8;
+
+ private:
+  mutable std::mutex mutex_;
+  std::vector<Entry> entries_;
+  int count_ = 0;
+};
 
 class PixelResidual final : public ceres::SizedCostFunction<1, kNumFurParams> {
  public:
   // `scale` multiplies the residual: the square root of the pixel's weight in
   // the objective (the metric's 1 / (target^2 + 0.01) times the sampling
   // weight that keeps a subset's sum unbiased).
+  // A failing evaluation is recorded in `log` (if given) under `pixel`.
   PixelResidual(std::shared_ptr<const PathRecord> record, double target, double scale,
-                const BcsdfConfig& config);
+                const BcsdfConfig& config, const PixelRef& pixel = {},
+                NonFiniteLog* log = nullptr);
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
@@ -31,6 +64,8 @@ class PixelResidual final : public ceres::SizedCostFunction<1, kNumFurParams> {
   double target_;
   double scale_;
   BcsdfConfig config_;
+  PixelRef pixel_;
+  NonFiniteLog* log_;
 };
 
 }  // namespace hairceres

@@ -2,7 +2,9 @@
 // derivative images, in parallel and deterministic whatever the thread count.
 #pragma once
 
+#include <array>
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "render/image_io.h"
@@ -28,6 +30,15 @@ struct ImageRenderResult {
   RenderCounters counters;
   double trace_seconds = 0.0;  // tracing and evaluation together, wall
   bool cancelled = false;      // some pixels were skipped: the images are incomplete
+  // Pixels whose estimate (radiance or a derivative, as stored) is not finite:
+  // the first few, in row order, and how many in all. They are reported,
+  // never dropped or patched.
+  std::vector<std::array<int, 2>> non_finite_pixels;
+  int num_non_finite = 0;
+
+  // "view 'front': pixel (12, 30) has a non-finite estimate (inf), and 3 more";
+  // empty when every pixel is finite.
+  std::string NonFiniteMessage(const std::string& view_name) const;
 };
 
 ImageRenderResult RenderViewImage(const PathTracer& tracer, const FurParams<double>& p,
