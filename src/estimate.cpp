@@ -69,7 +69,8 @@ struct Experiment {
   std::vector<PixelRef> pool;
   std::optional<FurParams<double>> truth;
   FurParams<double> init;
-  std::vector<int> fixed;
+  std::vector<int> fixed;   // --fix and frozen_by_effects, sorted
+  std::vector<int> frozen_by_effects;  // shown by no active effect
   bool is_default = false;
   std::string target_cache_note;
 };
@@ -129,7 +130,7 @@ std::string ReadText(const std::string& path) {
 }
 
 Image RenderImageAt(const Experiment& e, int view, const FurParams<double>& p, int spp,
-                    uint64_t seed, const char* what) {
+                    uint64_t seed, const char* what, EffectEnergy* energy = nullptr) {
   ImageRenderOptions options;
   options.spp = spp;
   options.seed = seed;
@@ -154,6 +155,7 @@ Image RenderImageAt(const Experiment& e, int view, const FurParams<double>& p, i
   if (r.num_non_finite > 0) {
     throw NonFiniteRender(std::string(what) + " render, " + r.NonFiniteMessage(name));
   }
+  if (energy) energy->Add(r.energy);
   return std::move(r.radiance);
 }
 
@@ -182,7 +184,9 @@ void LoadTargets(const EstimateOptions& o, Experiment* e) {
                        "' has no target: give --target, a \"target\" in the scene, or --truth");
     }
     std::ostringstream key;
-    key << "target-v2|" << scene_text << "|" << v << "|" << o.target_spp << "|" << kTargetSeed;
+    // The target depends on what is simulated (v3: effects), not only the scene file.
+    key << "target-v3|" << scene_text << "|" << v << "|" << o.target_spp << "|" << kTargetSeed
+        << "|" << e->setup.effects.Summary();
     for (int i = 0; i < kNumFurParams; ++i) key << "|" << std::setprecision(17) << (*e->truth)[i];
     const fs::path cache_dir = fs::path(MedullaProfiles::DefaultCacheDir()) / "targets";
     const fs::path cached = cache_dir / ("target_" + HexHash(key.str()) + ".exr");
@@ -223,8 +227,30 @@ Experiment SetUpExperiment(const EstimateOptions& o) {
   else if (e.is_default) e.truth = SeedTruth();
   e.init = !o.init_path.empty() ? LoadFurParams(o.init_path) : SeedInitial();
   e.fixed = ParseFixedParameters(o.fix);
+  // The effects follow from what cannot change: the fixed parameters, and a
+  // kappa of 0 in the start or the truth (fibres without medulla); the pilot
+  // runs at the start.
+  KnownParams known;
+  known.values = e.init;
+  for (int i : e.fixed) known.known[i] = true;
+  if (e.init.kappa() == 0.0 || (e.truth && e.truth->kappa() == 0.0)) {
+    known.known[kKappa] = true;
+    known.values[kKappa] = 0.0;
+  }
   // Built over the range the bounds and the fixed parameters can reach.
-  e.setup = SetUpScene(scene_path, o.threads, ReachableMedullaRange(e.init, e.fixed));
+  e.setup = SetUpScene(scene_path, o.threads, ReachableMedullaRange(e.init, e.fixed), known);
+  // Parameters that no simulated effect shows are frozen at their start
+  // (kappa at 0 without the medulla).
+  if (!e.setup.effects.medulla) e.init[kKappa] = 0.0;
+  const std::array<bool, kNumFurParams> shown =
+      ParametersShown(e.setup.effects.lobes, e.setup.effects.medulla);
+  for (int i = 0; i < kNumFurParams; ++i) {
+    if (shown[i] || std::binary_search(e.fixed.begin(), e.fixed.end(), i)) continue;
+    e.frozen_by_effects.push_back(i);
+  }
+  e.fixed.insert(e.fixed.end(), e.frozen_by_effects.begin(), e.frozen_by_effects.end());
+  std::sort(e.fixed.begin(), e.fixed.end());
+
   for (size_t v = 0; v < e.setup.scene.views.size(); ++v) {
     e.tracers.push_back(std::make_unique<PathTracer>(*e.setup.fibers, e.setup.scene.views[v],
                                                      int(v), e.setup.scene.background,
@@ -627,11 +653,12 @@ std::string ViewFile(const Experiment& e, const std::string& stem, int view, con
 // view into out and returns image_rel_mse: the mean over all pixels of all
 // views of (I - I_target)^2 / (I_target^2 + 0.01).
 double EvaluateAndWrite(const Experiment& e, const FurParams<double>& p, int spp,
-                        const fs::path& out, const std::string& stem) {
+                        const fs::path& out, const std::string& stem,
+                        EffectEnergy* energy = nullptr) {
   double sum = 0.0;
   size_t count = 0;
   for (size_t v = 0; v < e.targets.size(); ++v) {
-    const Image image = RenderImageAt(e, int(v), p, spp, kEvalSeed, stem.c_str());
+    const Image image = RenderImageAt(e, int(v), p, spp, kEvalSeed, stem.c_str(), energy);
     const Image& target = e.targets[v];
     for (size_t k = 0; k < target.pixels.size(); ++k) {
       const double d = double(image.pixels[k]) - double(target.pixels[k]);
@@ -715,6 +742,13 @@ int RunEstimate(const EstimateOptions& o) {
   std::fprintf(stderr, "%s; %zu covered pixels in %zu view(s)\n",
                e.is_default ? "default experiment" : e.setup.scene.path.c_str(), e.pool.size(),
                e.setup.scene.views.size());
+  std::fprintf(stderr, "effects: %s\n", e.setup.effects.Summary().c_str());
+  if (!e.frozen_by_effects.empty()) {
+    std::string names;
+    for (int i : e.frozen_by_effects) names += (names.empty() ? "" : ", ") + std::string(kFurParamNames[i]);
+    std::fprintf(stderr, "effects: not estimated (no simulated effect shows them): %s\n",
+                 names.c_str());
+  }
 
   SolveResult result = o.solver == "adam" ? SolveAdam(o, e) : SolveLm(o, e);
 
@@ -727,16 +761,19 @@ int RunEstimate(const EstimateOptions& o) {
   std::vector<std::string> undetermined;
   // A render with a non-finite pixel is not written; a note names the pixel.
   const auto evaluate = [&](const FurParams<double>& p, const char* stem,
-                            std::optional<double>* rel) {
+                            std::optional<double>* rel, EffectEnergy* energy = nullptr) {
     try {
-      rel->emplace(EvaluateAndWrite(e, p, o.eval_spp, out, stem));
+      rel->emplace(EvaluateAndWrite(e, p, o.eval_spp, out, stem, energy));
     } catch (const NonFiniteRender& err) {
       AddNote(&result.notes, std::string(err.what()) + "; not written");
     }
   };
+  std::optional<EffectEnergy> estimate_energy;
   if (!result.interrupted) try {
     evaluate(e.init, "initial", &init_rel_mse);
-    evaluate(result.params, "estimate", &rel_mse);
+    EffectEnergy energy;
+    evaluate(result.params, "estimate", &rel_mse, &energy);
+    if (rel_mse) estimate_energy = energy;
     sd = Uncertainty(o, e, result.params, &undetermined, &result.notes);
     if (!undetermined.empty()) {
       std::string names;
@@ -795,7 +832,15 @@ int RunEstimate(const EstimateOptions& o) {
                    {"spp", o.spp},                 {"deriv_spp", o.deriv_spp},
                    {"lr", o.lr},                   {"target_spp", o.target_spp},
                    {"eval_spp", o.eval_spp},       {"time_budget", o.time_budget}};
-  for (int i : e.fixed) j["settings"]["fixed"].push_back(std::string(kFurParamNames[i]));
+  for (int i : e.fixed) {
+    if (std::binary_search(e.frozen_by_effects.begin(), e.frozen_by_effects.end(), i)) continue;
+    j["settings"]["fixed"].push_back(std::string(kFurParamNames[i]));
+  }
+  // What was simulated and why, with each effect's share of the estimate's
+  // image energy (null if the final render did not run).
+  j["effects"] = EffectsToJson(e.setup.effects, estimate_energy ? &*estimate_energy : nullptr);
+  j["frozen_by_effects"] = nlohmann::json::array();
+  for (int i : e.frozen_by_effects) j["frozen_by_effects"].push_back(std::string(kFurParamNames[i]));
   j["undetermined"] = undetermined;
   if (!result.notes.empty()) j["notes"] = result.notes;
   WriteFileAtomically((out / "result.json").string(), j.dump(2) + "\n");

@@ -48,6 +48,7 @@ nlohmann::json CountersToJson(const RenderCounters& c) {
           {"fiber_vertices", c.fiber_vertices},
           {"light_connections", c.light_connections},
           {"emission_hits", c.emission_hits},
+          {"occluded_shadow_rays", c.occluded_shadow_rays},
           {"lobe_samples", lobes}};
 }
 
@@ -90,7 +91,9 @@ int RunRenderCommand(const RenderCommandOptions& o) {
   }
   if (!o.stats_path.empty()) CheckOutputPath(o.stats_path);
   const FurParams<double> p = LoadFurParams(o.params_path);
-  SceneSetup setup = SetUpScene(o.scene_path, o.threads);
+  // Every parameter is known: a kappa of 0 switches the medulla off.
+  SceneSetup setup = SetUpScene(o.scene_path, o.threads, DefaultMedullaRange(), KnownParams::All(p));
+  std::fprintf(stderr, "effects: %s\n", setup.effects.Summary().c_str());
 
   // Ctrl-C from here on: the views already written stay, the one in progress
   // is dropped (before, there is nothing to keep and the default action
@@ -103,6 +106,7 @@ int RunRenderCommand(const RenderCommandOptions& o) {
   stats["threads"] = setup.threads;
   stats["seconds"] = setup.seconds;
   nlohmann::json views = nlohmann::json::array();
+  EffectEnergy energy;
   const bool several = setup.scene.views.size() > 1;
   for (size_t v = 0; v < setup.scene.views.size(); ++v) {
     const View& view = setup.scene.views[v];
@@ -141,6 +145,7 @@ int RunRenderCommand(const RenderCommandOptions& o) {
     if (options.derivatives) {
       WriteImage(PathForView(o.derivatives_path, view.name, several), result.derivatives);
     }
+    energy.Add(result.energy);
     nlohmann::json vj = CountersToJson(result.counters);
     vj["image"] = ImageStatsToJson(result.radiance);
     vj["name"] = view.name;
@@ -152,6 +157,8 @@ int RunRenderCommand(const RenderCommandOptions& o) {
     views.push_back(vj);
   }
   stats["views"] = views;
+  // What was simulated and why, each effect's share of the rendered energy.
+  stats["effects"] = EffectsToJson(setup.effects, &energy);
   stats["seconds"]["total"] = Seconds(start);
   if (!o.stats_path.empty()) WriteFileAtomically(o.stats_path, stats.dump(2) + "\n");
   return 0;

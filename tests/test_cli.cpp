@@ -104,7 +104,7 @@ TEST_F(CliTest, BadParameterFilesAreNamed) {
   nlohmann::json outside = p;
   outside["eta"] = 2.5;
   nlohmann::json kappa_zero = p;
-  kappa_zero["kappa"] = 0.0;
+  kappa_zero["kappa"] = 5e-5;  // 0 is allowed (no medulla), (0, 1e-4) is not
   nlohmann::json not_number = p;
   not_number["l"] = "two";
   std::string infinite = p.dump();

@@ -103,11 +103,42 @@ TEST(SceneParse, DefaultsWhenOptionalKeysAreAbsent) {
   doc["groom"] = json::parse(R"({"procedural": "swatch"})");
   const SceneDescription s = ParseScene(doc, kSource, "");
   EXPECT_EQ(s.background, 0.0);
-  EXPECT_EQ(s.effects.max_depth, 4);
+  EXPECT_EQ(s.effects.max_depth, 0);  // auto
+  for (EffectSwitch e : s.effects.lobes) EXPECT_EQ(e, EffectSwitch::kAuto);
+  for (EffectSwitch e : s.effects.lights) EXPECT_EQ(e, EffectSwitch::kAuto);
+  EXPECT_EQ(s.effects.medulla, EffectSwitch::kAuto);
+  EXPECT_EQ(s.effects.shadow_rays, EffectSwitch::kAuto);
   EXPECT_EQ(s.groom.kind, GroomSpec::Kind::kSwatch);
   EXPECT_EQ(s.groom.swatch.num_strands, StraightSwatchOptions{}.num_strands);
   EXPECT_EQ(s.groom.transform, Eigen::Matrix4d::Identity());
   EXPECT_EQ(s.views[0].target_path, "targets/front.exr");  // empty base dir: as given
+}
+
+TEST(SceneParse, EffectSwitches) {
+  json doc = ValidScene();
+  doc["effects"] = json::parse(R"({"max_depth": "auto", "medulla": "off", "shadow_rays": "on",
+      "lobes": {"R": "on", "TT": "off", "TTs": "off", "TRTs": "auto"},
+      "lights": {"point": "off", "environment": "on"}})");
+  const Effects e = ParseScene(doc, kSource, "").effects;
+  EXPECT_EQ(e.max_depth, 0);
+  EXPECT_EQ(e.medulla, EffectSwitch::kOff);
+  EXPECT_EQ(e.shadow_rays, EffectSwitch::kOn);
+  const std::array<EffectSwitch, 5> lobes = {EffectSwitch::kOn, EffectSwitch::kOff, EffectSwitch::kAuto,
+                                             EffectSwitch::kOff, EffectSwitch::kAuto};
+  EXPECT_EQ(e.lobes, lobes);
+  const std::array<EffectSwitch, 4> lights = {EffectSwitch::kAuto, EffectSwitch::kOff, EffectSwitch::kAuto,
+                                              EffectSwitch::kOn};
+  EXPECT_EQ(e.lights, lights);
+  // A scattered lobe cannot be on without the medulla.
+  doc["effects"]["lobes"]["TRTs"] = "on";
+  try {
+    ParseScene(doc, kSource, "");
+    ADD_FAILURE() << "no error";
+  } catch (const SceneError& err) {
+    EXPECT_EQ(std::string(err.what()), std::string(kSource) +
+                                           ": effects.lobes.TRTs: \"on\" needs the medulla "
+                                           "(effects.medulla is \"off\")");
+  }
 }
 
 TEST(SceneParse, FileGroomAndMatrix) {
@@ -164,6 +195,15 @@ std::vector<ErrorCase> ErrorCases() {
       {"max_depth_zero", Set("/effects/max_depth", 0), "effects.max_depth", "must be in [1, 1000]"},
       {"max_depth_float", Set("/effects/max_depth", 2.5), "effects.max_depth", "must be an integer"},
       {"max_depth_negative", Set("/effects/max_depth", -3), "effects.max_depth", "must be in [1, 1000]"},
+      {"max_depth_word", Set("/effects/max_depth", "deep"), "effects.max_depth", "an integer or \"auto\""},
+      {"medulla_bool", Set("/effects/medulla", false), "effects.medulla", "must be \"on\", \"off\" or \"auto\""},
+      {"medulla_word", Set("/effects/medulla", "none"), "effects.medulla", "must be \"on\", \"off\" or \"auto\""},
+      {"shadows_number", Set("/effects/shadow_rays", 1), "effects.shadow_rays", "must be \"on\""},
+      {"lobes_not_object", Set("/effects/lobes", "R"), "effects.lobes", "must be an object"},
+      {"lobe_unknown", Set("/effects/lobes/TRRT", "on"), "effects.lobes.TRRT", "unknown key"},
+      {"lobe_word", Set("/effects/lobes/TT", "yes"), "effects.lobes.TT", "must be \"on\""},
+      {"light_unknown", Set("/effects/lights/area", "off"), "effects.lights.area", "unknown key"},
+      {"light_word", Set("/effects/lights/sphere", 0), "effects.lights.sphere", "must be \"on\""},
       // groom
       {"groom_not_object", Set("/groom", "fur.hair"), "groom", "must be an object"},
       {"groom_file_and_procedural", Set("/groom/file", "a.hair"), "groom", "exactly one"},

@@ -25,7 +25,10 @@ FurParams<double> FurParamsFromJson(const nlohmann::json& j, const std::string& 
     const double x = value.get<double>();
     if (!std::isfinite(x)) throw ParamError(source + ": parameter '" + key + "' is not finite");
     const ParamBounds& b = kFurParamBounds[i];
-    if (x < b.lower || x > b.upper) {
+    // kappa = 0 exactly is no point of the bounds but the fibre without
+    // medulla (the "medulla" effect off, render/effects.h).
+    const bool no_medulla = i == kKappa && x == 0.0;
+    if ((x < b.lower || x > b.upper) && !no_medulla) {
       std::ostringstream msg;
       msg << source << ": parameter '" << key << "' = " << x << " is outside its bounds ["
           << b.lower << ", " << b.upper << "]";

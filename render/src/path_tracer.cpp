@@ -10,12 +10,21 @@ namespace {
 
 Eigen::Vector3f ToFloat(const Eigen::Vector3d& v) { return v.cast<float>(); }
 
-LightSelector MakeSelector(const FiberScene& fibers, const View& view) {
+std::vector<Light> EnabledLights(const View& view, unsigned light_types) {
+  std::vector<Light> lights;
+  for (const Light& light : view.lights) {
+    if (light_types & (1u << int(light.type))) lights.push_back(light);
+  }
+  return lights;
+}
+
+std::optional<LightSelector> MakeSelector(const FiberScene& fibers, const std::vector<Light>& lights) {
+  if (lights.empty()) return std::nullopt;
   const Eigen::AlignedBox3f box = fibers.bounds();
   const Eigen::Vector3d center = box.isEmpty() ? Eigen::Vector3d::Zero()
                                                : Eigen::Vector3d(box.center().cast<double>());
   const double radius = box.isEmpty() ? 1.0 : 0.5 * double(box.diagonal().norm());
-  return LightSelector(view.lights, center, radius);
+  return LightSelector(lights, center, radius);
 }
 
 }  // namespace
@@ -29,6 +38,17 @@ void RenderCounters::Add(const RenderCounters& o) {
   light_connections += o.light_connections;
   emission_hits += o.emission_hits;
   for (int k = 0; k < kNumLobes; ++k) lobe_samples[k] += o.lobe_samples[k];
+  occluded_shadow_rays += o.occluded_shadow_rays;
+}
+
+void EffectEnergy::Add(const EffectEnergy& o) {
+  total += o.total;
+  for (int k = 0; k < kNumLobes; ++k) lobes[k] += o.lobes[k];
+  medulla += o.medulla;
+  for (int k = 0; k < kDepths; ++k) depth[k] += o.depth[k];
+  for (size_t k = 0; k < sources.size(); ++k) sources[k] += o.sources[k];
+  shadowed += o.shadowed;
+  paths += o.paths;
 }
 
 FiberFrame FiberFrame::At(const Eigen::Vector3d& tangent, const Eigen::Vector3d& toward_arrival) {
@@ -63,7 +83,8 @@ PathTracer::PathTracer(const FiberScene& fibers, const View& view, int view_inde
       background_(background),
       config_(config),
       settings_(settings),
-      light_selector_(MakeSelector(fibers, view)) {
+      lights_(EnabledLights(view, settings.light_types)),
+      light_selector_(MakeSelector(fibers, lights_)) {
   CHECK_GE(settings_.max_depth, 1);
 }
 
@@ -90,7 +111,7 @@ void PathTracer::TracePath(const FurParams<double>& p, Rng& rng, double px, doub
   Eigen::Vector3d dir = camera_ray.dir;
   if (!hit) {
     // Camera rays that miss the groom see the background (not the lights).
-    if (background_ > 0.0) ops.push_back(PathOp::Emit(background_));
+    if (background_ > 0.0) ops.push_back(PathOp::Emit(background_, PathOp::kBackground));
     record->EndPath();
     return;
   }
@@ -113,25 +134,31 @@ void PathTracer::TracePath(const FurParams<double>& p, Rng& rng, double px, doub
     };
 
     // Next-event estimation: one light, MIS against BCSDF sampling.
-    if (light_selector_.size() > 0) {
+    if (light_selector_) {
       double pmf = 0.0;
-      const int light_index = light_selector_.Pick(rng.Uniform(), &pmf);
-      const Light& light = view_.lights[light_index];
+      const int light_index = light_selector_->Pick(rng.Uniform(), &pmf);
+      const Light& light = lights_[light_index];
       LightSample ls;
       const double u1 = rng.Uniform(), u2 = rng.Uniform();
       if (pmf > 0.0 && SampleLight(light, position, u1, u2, &ls) && ls.radiance > 0.0) {
-        ++counters->shadow_rays;
         const float tfar = std::isinf(ls.distance) ? std::numeric_limits<float>::infinity()
                                                    : float(ls.distance * (1.0 - 1e-6));
-        if (tfar > exit_t && !fibers_.Occluded(ToFloat(position), ToFloat(ls.wi), exit_t, tfar)) {
+        bool occluded = false;
+        if (tfar > exit_t && settings_.shadow_rays) {
+          ++counters->shadow_rays;
+          occluded = fibers_.Occluded(ToFloat(position), ToFloat(ls.wi), exit_t, tfar);
+          counters->occluded_shadow_rays += occluded;
+        }
+        if (tfar > exit_t && (!occluded || settings_.record_occluded)) {
           const double theta_o = frame.Theta(ls.wi), phi = frame.Phi(ls.wi);
           double weight = 1.0;
           if (!ls.is_delta) weight = PowerHeuristic(pmf * ls.pdf, sampler.Pdf(theta_o, phi));
           const double factor = ls.radiance * cos_i * weight / (pmf * ls.pdf);
           if (factor > 0.0) {
             record_vertex();
-            ops.push_back(PathOp::Connect(theta_o, phi, factor));
-            ++counters->light_connections;
+            ops.push_back(PathOp::Connect(theta_o, phi, factor, uint8_t(light.type),
+                                          occluded ? PathOp::kOccluded : 0));
+            if (!occluded) ++counters->light_connections;
           }
         }
       }
@@ -149,15 +176,15 @@ void PathTracer::TracePath(const FurParams<double>& p, Rng& rng, double px, doub
     ++counters->continuation_rays;
     hit = fibers_.Intersect(ToFloat(position), ToFloat(dir), exit_t);
     const double t_fiber = hit ? double(hit->t) : std::numeric_limits<double>::infinity();
-    for (int j = 0; j < int(view_.lights.size()); ++j) {
-      const Light& light = view_.lights[j];
+    for (int j = 0; j < int(lights_.size()); ++j) {
+      const Light& light = lights_[j];
       if (light.is_delta()) continue;
       double t_light = 0.0;
       const double radiance = LightRadiance(light, position, dir, t_fiber, &t_light);
       if (radiance <= 0.0) continue;
       const double weight =
-          PowerHeuristic(s.pdf, light_selector_.Pmf(j) * LightPdf(light, position, dir));
-      ops.push_back(PathOp::Emit(radiance * weight));
+          PowerHeuristic(s.pdf, light_selector_->Pmf(j) * LightPdf(light, position, dir));
+      ops.push_back(PathOp::Emit(radiance * weight, uint8_t(light.type)));
       ++counters->emission_hits;
     }
   }

@@ -40,6 +40,7 @@ ImageRenderResult RenderViewImage(const PathTracer& tracer, const FurParams<doub
   for (int i = 0; i < kNumFurParams; ++i) pj[i] = Jet10(p[i], i);
 
   tbb::enumerable_thread_specific<RenderCounters> counters;
+  tbb::enumerable_thread_specific<EffectEnergy> energies;
   tbb::enumerable_thread_specific<PathRecord> records;
   std::atomic<int> rows_done{0};
   std::atomic<bool> cancelled{false};
@@ -50,6 +51,7 @@ ImageRenderResult RenderViewImage(const PathTracer& tracer, const FurParams<doub
   arena.execute([&] {
     tbb::parallel_for(0, height, [&](int y) {
       RenderCounters& c = counters.local();
+      EffectEnergy& energy = energies.local();
       PathRecord& record = records.local();
       for (int x = 0; x < width; ++x) {
         if (cancelled.load(std::memory_order_relaxed)) return;
@@ -61,13 +63,13 @@ ImageRenderResult RenderViewImage(const PathTracer& tracer, const FurParams<doub
         tracer.TracePixel(x, y, p, options.spp, options.seed, &record, &c);
         const size_t pixel = size_t(y) * width + x;
         if (options.derivatives) {
-          const Jet10 v = ReplayPath(record, pj, config);
+          const Jet10 v = ReplayPath(record, pj, config, &energy);
           result.radiance.pixels[pixel] = float(v.a);
           for (int i = 0; i < kNumFurParams; ++i) {
             result.derivatives.pixels[pixel * kNumFurParams + i] = float(v.v[i]);
           }
         } else {
-          result.radiance.pixels[pixel] = float(ReplayPath(record, p, config));
+          result.radiance.pixels[pixel] = float(ReplayPath(record, p, config, &energy));
         }
         bool finite = std::isfinite(result.radiance.pixels[pixel]);
         for (int i = 0; options.derivatives && i < kNumFurParams; ++i) {
@@ -93,6 +95,7 @@ ImageRenderResult RenderViewImage(const PathTracer& tracer, const FurParams<doub
   std::sort(result.non_finite_pixels.begin(), result.non_finite_pixels.end(),
             [](const auto& a, const auto& b) { return a[1] != b[1] ? a[1] < b[1] : a[0] < b[0]; });
   if (result.non_finite_pixels.size() > 8) result.non_finite_pixels.resize(8);
+  for (const EffectEnergy& e : energies) result.energy.Add(e);
   result.cancelled = cancelled;
   return result;
 }

@@ -1,5 +1,7 @@
 #include "render/scene.h"
 
+#include "render/bcsdf.h"
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -22,7 +24,6 @@ using json = nlohmann::json;
 namespace fs = std::filesystem;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kPi = 3.14159265358979323846;
 constexpr int kMaxImageSide = 16384;
 constexpr int kMaxDepth = 1000;
 constexpr double kMaxGroomPoints = 1e8;
@@ -428,10 +429,46 @@ std::vector<View> ParseViews(const Node& node, const std::string& base_dir) {
   return views;
 }
 
+EffectSwitch ReadSwitch(const Node& node) {
+  if (!node.value().is_string()) node.FailType("\"on\", \"off\" or \"auto\"");
+  const std::string s = node.value().get<std::string>();
+  for (EffectSwitch e : {EffectSwitch::kAuto, EffectSwitch::kOn, EffectSwitch::kOff}) {
+    if (s == EffectSwitchName(e)) return e;
+  }
+  node.Fail("must be \"on\", \"off\" or \"auto\", got " + node.value().dump());
+}
+
+static_assert(kNumSceneLobes == kNumLobes);
+
 Effects ParseEffects(const Node& node) {
-  const ObjectNode o(node, {"max_depth"});
+  const ObjectNode o(node, {"max_depth", "lobes", "medulla", "shadow_rays", "lights"});
   Effects effects;
-  if (auto n = o.Optional("max_depth")) effects.max_depth = ReadInt(*n, 1, kMaxDepth);
+  if (auto n = o.Optional("max_depth")) {
+    if (n->value().is_string()) {
+      if (n->value().get<std::string>() != "auto") n->Fail("must be an integer or \"auto\", got " + n->value().dump());
+    } else {
+      effects.max_depth = ReadInt(*n, 1, kMaxDepth);
+    }
+  }
+  if (auto n = o.Optional("medulla")) effects.medulla = ReadSwitch(*n);
+  if (auto n = o.Optional("shadow_rays")) effects.shadow_rays = ReadSwitch(*n);
+  if (auto n = o.Optional("lobes")) {
+    const ObjectNode lobes(*n, {"R", "TT", "TRT", "TTs", "TRTs"});
+    for (int k = 0; k < kNumSceneLobes; ++k) {
+      if (auto l = lobes.Optional(std::string(kLobeNames[k]))) {
+        effects.lobes[k] = ReadSwitch(*l);
+        if (k >= 3 && effects.lobes[k] == EffectSwitch::kOn && effects.medulla == EffectSwitch::kOff) {
+          l->Fail("\"on\" needs the medulla (effects.medulla is \"off\")");
+        }
+      }
+    }
+  }
+  if (auto n = o.Optional("lights")) {
+    const ObjectNode lights(*n, {"directional", "point", "sphere", "environment"});
+    for (int k = 0; k < kNumLightTypes; ++k) {
+      if (auto l = lights.Optional(LightTypeName(LightType(k)))) effects.lights[k] = ReadSwitch(*l);
+    }
+  }
   return effects;
 }
 
@@ -526,6 +563,15 @@ const char* LightTypeName(LightType type) {
     case LightType::kPoint: return "point";
     case LightType::kSphere: return "sphere";
     case LightType::kEnvironment: return "environment";
+  }
+  return "unknown";
+}
+
+const char* EffectSwitchName(EffectSwitch s) {
+  switch (s) {
+    case EffectSwitch::kAuto: return "auto";
+    case EffectSwitch::kOn: return "on";
+    case EffectSwitch::kOff: return "off";
   }
   return "unknown";
 }

@@ -13,7 +13,7 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 }  // namespace
 
 SceneSetup SetUpScene(const std::string& scene_path, int threads,
-                      const MedullaRange& medulla_range) {
+                      const MedullaRange& medulla_range, const KnownParams& known) {
   SceneSetup s;
   s.threads = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
   auto t = std::chrono::steady_clock::now();
@@ -25,11 +25,21 @@ SceneSetup SetUpScene(const std::string& scene_path, int threads,
   options.device_config = "threads=" + std::to_string(s.threads);
   s.fibers = std::make_unique<FiberScene>(std::move(groom), options);
   s.seconds["bvh"] = Seconds(t);
-  t = std::chrono::steady_clock::now();
-  s.medulla = MedullaProfiles::LoadOrBuild(MedullaSettings{}, medulla_range);
-  s.seconds["medulla_profiles"] = Seconds(t);
-  s.config = BcsdfConfig{s.medulla.get(), kAllLobes};
-  s.render_settings.max_depth = s.scene.effects.max_depth;
+  s.effects = ResolveStaticEffects(s.scene, known);
+  if (s.effects.medulla) {
+    t = std::chrono::steady_clock::now();
+    s.medulla = MedullaProfiles::LoadOrBuild(MedullaSettings{}, medulla_range);
+    s.seconds["medulla_profiles"] = Seconds(t);
+  }
+  if (NeedsPilot(s.effects)) {
+    t = std::chrono::steady_clock::now();
+    RunPilot(*s.fibers, s.scene, s.medulla.get(), known, s.threads, &s.effects);
+    s.seconds["pilot"] = Seconds(t);
+    // The pilot may find that no lobe crosses the medulla.
+    if (!s.effects.medulla) s.medulla.reset();
+  }
+  s.config = s.effects.Config(s.medulla.get());
+  s.render_settings = s.effects.Settings();
   return s;
 }
 

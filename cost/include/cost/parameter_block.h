@@ -46,7 +46,7 @@ class ParamError : public std::runtime_error {
 int FurParamIndexOf(std::string_view name);
 
 // Parses an object holding exactly the ten names with finite numbers inside
-// their bounds. `source` names the file (or other origin) in error messages.
+// their bounds (or kappa = 0: no medulla). `source` names the file (or other origin) in error messages.
 FurParams<double> FurParamsFromJson(const nlohmann::json& j, const std::string& source);
 
 // Reads and parses a parameter file; throws ParamError naming the file.

@@ -10,6 +10,8 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <optional>
+#include <vector>
 
 #include "render/bcsdf.h"
 #include "render/fiber_scene.h"
@@ -20,8 +22,18 @@
 
 namespace hairceres {
 
+// What the tracer simulates besides the BCSDF's lobes and medulla
+// (BcsdfConfig): render/effects.h resolves both from a scene.
 struct RenderSettings {
   int max_depth = 4;  // scattering events on fibres per path
+  // Off: next-event connections are not tested for occlusion (no shadow ray).
+  bool shadow_rays = true;
+  // Bit LightType: lights of the types not set emit nothing and are never
+  // sampled.
+  unsigned light_types = 0xf;
+  // Occluded connections are recorded, flagged (PathOp::kOccluded), so that
+  // a replay's EffectEnergy measures the light the shadows remove.
+  bool record_occluded = false;
   // Rays leaving a fibre start this many radii away: the BCSDF already holds
   // everything that happens inside the fibre, so it must not be hit again.
   double exit_radii = 2.1;
@@ -37,6 +49,7 @@ struct RenderCounters {
   uint64_t light_connections = 0;    // unoccluded next-event connections
   uint64_t emission_hits = 0;        // BCSDF-sampled rays that reached a light
   std::array<uint64_t, kNumLobes> lobe_samples{};  // continuation lobe chosen
+  uint64_t occluded_shadow_rays = 0;
 
   void Add(const RenderCounters& o);
   uint64_t rays() const { return camera_rays + continuation_rays + shadow_rays; }
@@ -78,7 +91,8 @@ class PathTracer {
   double background_;
   BcsdfConfig config_;
   RenderSettings settings_;
-  LightSelector light_selector_;
+  std::vector<Light> lights_;  // the view's lights of the enabled types
+  std::optional<LightSelector> light_selector_;  // none if no light is enabled
 };
 
 }  // namespace hairceres

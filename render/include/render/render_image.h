@@ -28,6 +28,7 @@ struct ImageRenderResult {
   Image radiance;     // channel "Y"
   Image derivatives;  // channels named after the parameters (if asked)
   RenderCounters counters;
+  EffectEnergy energy;  // the image's energy by effect (at the render's parameters)
   double trace_seconds = 0.0;  // tracing and evaluation together, wall
   bool cancelled = false;      // some pixels were skipped: the images are incomplete
   // Pixels whose estimate (radiance or a derivative, as stored) is not finite:

@@ -10,10 +10,20 @@
 //     "background": number >= 0,                optional, default 0: the constant
 //                                               radiance seen by camera rays that
 //                                               hit neither a fibre nor a light
-//     "effects":    {"max_depth": int >= 1},    optional; max_depth (default 4) is
-//                                               the number of scattering events
-//                                               between fibres a path may have
+//     "effects":    EFFECTS                     optional: what is simulated
 //   }
+//
+//   EFFECTS (every key optional; SWITCH is "on", "off" or "auto", default
+//   "auto": decided from the scene and the parameters, see render/effects.h):
+//     {"max_depth": int in [1, 1000] | "auto",  scattering events on fibres per
+//                                               path (1: no scattering between fibres)
+//      "lobes": {"R": SWITCH, "TT": SWITCH, "TRT": SWITCH, "TTs": SWITCH, "TRTs": SWITCH},
+//      "medulla": SWITCH,                       off: kappa = 0, no scattered lobes
+//                                               ("TTs"/"TRTs" "on" is then an error)
+//      "shadow_rays": SWITCH,                   off: lights are never occluded
+//      "lights": {"directional": SWITCH, "point": SWITCH, "sphere": SWITCH,
+//                 "environment": SWITCH}}       off: the view's lights of that type
+//                                               emit nothing
 //
 //   GROOM is one of
 //     {"file": "path.hair" | "path.tfx",        relative to the scene file's folder
@@ -82,6 +92,7 @@
 // e.g. "scenes/x.json: views[0].lights[1].radius: must be > 0".
 #pragma once
 
+#include <array>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -172,8 +183,19 @@ struct GroomSpec {
   std::string scene_path;  // for error messages
 };
 
+inline constexpr int kNumLightTypes = 4;  // LightType's values
+inline constexpr int kNumSceneLobes = 5;  // R, TT, TRT, TTs, TRTs (render/bcsdf.h's Lobe)
+
+enum class EffectSwitch { kAuto, kOn, kOff };
+const char* EffectSwitchName(EffectSwitch s);
+
+// The scene's "effects" section as written: what render/effects.h resolves.
 struct Effects {
-  int max_depth = 4;
+  int max_depth = 0;  // 0: "auto"
+  std::array<EffectSwitch, kNumSceneLobes> lobes{};
+  EffectSwitch medulla = EffectSwitch::kAuto;
+  EffectSwitch shadow_rays = EffectSwitch::kAuto;
+  std::array<EffectSwitch, kNumLightTypes> lights{};  // by LightType
 };
 
 struct SceneDescription {

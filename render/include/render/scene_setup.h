@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "render/bcsdf.h"
+#include "render/effects.h"
 #include "render/fiber_scene.h"
 #include "render/medulla_profiles.h"
 #include "render/path_tracer.h"
@@ -17,6 +18,7 @@ namespace hairceres {
 
 struct SceneSetup {
   SceneDescription scene;
+  ActiveEffects effects;  // config and render_settings follow them
   std::unique_ptr<FiberScene> fibers;
   std::shared_ptr<const MedullaProfiles> medulla;
   BcsdfConfig config;
@@ -26,9 +28,12 @@ struct SceneSetup {
 };
 
 // Throws SceneError or GroomError (bad scene or groom file) naming the file.
-// The medulla profiles cover `medulla_range` (DefaultMedullaRange(): all the
-// parameter bounds can reach).
+// The effects are resolved from the scene and `known` (a pilot render at
+// known.values decides what is left "auto"; render/effects.h). The medulla
+// profiles, built only with the medulla, cover `medulla_range`
+// (DefaultMedullaRange(): all the parameter bounds can reach).
 SceneSetup SetUpScene(const std::string& scene_path, int threads,
-                      const MedullaRange& medulla_range = DefaultMedullaRange());
+                      const MedullaRange& medulla_range = DefaultMedullaRange(),
+                      const KnownParams& known = KnownParams{});
 
 }  // namespace hairceres
