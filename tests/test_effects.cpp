@@ -180,6 +180,26 @@ TEST_F(EffectsTest, ShadowsAndDepthOffOnAStrandThatCannotOccludeItself) {
   EXPECT_GT(dense.energy.depth[1], 0.0);
 }
 
+// "auto" by the pilot: a lone straight strand lit along the view needs no
+// shadow rays and no scattering between fibres; in the dense swatch the
+// fibres shadow one another and paths go deeper.
+TEST_F(EffectsTest, AutoDecidesDepthAndShadowsFromThePilot) {
+  const FurParams<double> p = SeedTruth();
+  json r_only = json::object();
+  r_only["lobes"] = {{"R", "on"}, {"TT", "off"}, {"TRT", "off"}, {"TTs", "off"}, {"TRTs", "off"}};
+  const json frontal = {{{"type", "directional"}, {"direction", {0.0, 0.0, 1.0}}, {"irradiance", 2.0}}};
+  const SceneSetup lone = Setup(WriteScene("lone", r_only, 1, frontal), p);
+  ASSERT_TRUE(lone.effects.pilot.has_value());
+  EXPECT_EQ(lone.effects.max_depth, 1) << lone.effects.reasons.at("max_depth");
+  EXPECT_FALSE(lone.effects.shadow_rays) << lone.effects.reasons.at("shadow_rays");
+  EXPECT_EQ(lone.effects.light_types, 1u << int(LightType::kDirectional));
+  const SceneSetup dense = Setup(WriteScene("dense", json::object()), p);
+  EXPECT_GT(dense.effects.max_depth, 1) << dense.effects.reasons.at("max_depth");
+  EXPECT_TRUE(dense.effects.shadow_rays) << dense.effects.reasons.at("shadow_rays");
+  EXPECT_EQ(dense.effects.lobes, kAllLobes);
+  EXPECT_EQ(dense.render_settings.max_depth, dense.effects.max_depth);
+}
+
 // The energy tally: lobe energies add up to the total on one-vertex paths,
 // and the sources and depths always do.
 TEST_F(EffectsTest, EnergiesAddUp) {
@@ -232,6 +252,38 @@ TEST(ParametersShown, MatchesTheBcsdfsDerivatives) {
       }
     }
   }
+}
+
+}  // namespace
+}  // namespace hairceres
+
+namespace hairceres {
+namespace {
+
+// "auto" from the parameters alone: a kappa known to be 0 switches the
+// medulla off, a sigma_m_s known to be 0 the scattered lobes; unknown values
+// decide nothing.
+TEST(ResolveStaticEffects, KnownParametersSwitchEffectsOff) {
+  SceneDescription scene;
+  scene.views.resize(1);
+  scene.views[0].lights = {Light::Sphere(Eigen::Vector3d(0, 0, 3), 0.5, 10.0)};
+  KnownParams known;
+  known.values[kKappa] = 0.0;
+  EXPECT_TRUE(ResolveStaticEffects(scene, known).medulla);  // not known
+  known.known[kKappa] = true;
+  const ActiveEffects no_medulla = ResolveStaticEffects(scene, known);
+  EXPECT_FALSE(no_medulla.medulla);
+  EXPECT_EQ(no_medulla.lobes & kScatteredLobes, 0u);
+  EXPECT_EQ(no_medulla.reasons.at("medulla"), "auto: kappa = 0");
+  KnownParams no_scattering = KnownParams::All(SeedTruth());
+  no_scattering.values[kSigmaMS] = 0.0;
+  const ActiveEffects clear = ResolveStaticEffects(scene, no_scattering);
+  EXPECT_TRUE(clear.medulla);
+  EXPECT_EQ(clear.lobes, kAllLobes & ~kScatteredLobes);
+  // Light types the view lacks are off; the sphere stays on for the pilot.
+  EXPECT_EQ(clear.light_types, 1u << int(LightType::kSphere));
+  EXPECT_EQ(clear.reasons.count("lights.sphere"), 0u);
+  EXPECT_TRUE(NeedsPilot(clear));
 }
 
 }  // namespace
