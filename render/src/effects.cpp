@@ -181,6 +181,25 @@ void RunPilot(const FiberScene& fibers, const SceneDescription& scene,
   }
   e->pilot = energy;
   const auto pending = [&](const std::string& name) { return !e->reasons.count(name); };
+  // A pilot with a non-finite pixel measures nothing: every effect left to it
+  // stays on (the render itself reports the pixel).
+  double sum = energy.total + energy.shadowed + energy.medulla;
+  for (double x : energy.lobes) sum += x;
+  for (double x : energy.depth) sum += x;
+  if (!std::isfinite(sum)) {
+    const std::string why = "auto: on (the pilot's energy is not finite)";
+    for (int k = 0; k < kNumLobes; ++k) {
+      if (pending(std::string(kLobeNames[k]))) SetLobe(e, k, true, why);
+    }
+    for (int t = 0; t < kNumLightTypes; ++t) {
+      if (pending(LightKey(t))) SetLightType(e, t, true, why);
+    }
+    for (const char* name : {"medulla", "max_depth", "shadow_rays"}) {
+      if (pending(name)) e->reasons[name] = why;
+    }
+    e->pilot_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return;
+  }
 
   for (int k = 0; k < kNumLobes; ++k) {
     const std::string name(kLobeNames[k]);
