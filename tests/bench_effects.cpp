@@ -42,20 +42,24 @@ const SceneSetup& Setup(const std::string& name, const nlohmann::json& effects, 
   return *s;
 }
 
-ImageRenderResult Render(const SceneSetup& s, const FurParams<double>& p, int spp) {
+ImageRenderResult Render(const SceneSetup& s, const FurParams<double>& p, int spp,
+                         bool derivatives = false) {
   const PathTracer tracer(*s.fibers, s.scene.views[0], 0, s.scene.background, s.config,
                           s.render_settings);
   ImageRenderOptions options;
   options.spp = spp;
   options.seed = 5;
+  options.derivatives = derivatives;
   return RenderViewImage(tracer, p, s.config, options);
 }
 
 // The default groom at depth 4 with the medulla (arg 1, the seed truth) and
 // without (arg 0, kappa = 0): every other effect as "auto" decides, the
-// lobes all on (their parameters are free).
+// lobes all on (their parameters are free). The second arg adds the ten
+// derivative images: the Jet replay that the estimator's Jacobians run.
 void BM_RenderDefaultMedulla(benchmark::State& state) {
   const bool medulla = state.range(0) != 0;
+  const bool derivatives = state.range(1) != 0;
   FurParams<double> p = SeedTruth();
   if (!medulla) p[kKappa] = 0.0;
   KnownParams known;
@@ -64,11 +68,14 @@ void BM_RenderDefaultMedulla(benchmark::State& state) {
   const SceneSetup& s = Setup(medulla ? "medulla" : "no_medulla", {{"max_depth", 4}}, known);
   if (s.effects.medulla != medulla) state.SkipWithError("medulla not as asked");
   RenderCounters total;
-  for (auto _ : state) total.Add(Render(s, p, 1).counters);
+  for (auto _ : state) total.Add(Render(s, p, 1, derivatives).counters);
   state.counters["rays/s"] = benchmark::Counter(double(total.rays()), benchmark::Counter::kIsRate);
   state.counters["paths/s"] = benchmark::Counter(double(total.paths), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_RenderDefaultMedulla)->ArgName("medulla")->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)
+BENCHMARK(BM_RenderDefaultMedulla)
+    ->ArgNames({"medulla", "derivatives"})
+    ->ArgsProduct({{1, 0}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
 // Rendering the seed truth (every parameter known); the lobes are held on so
