@@ -39,6 +39,16 @@ std::shared_ptr<PathRecord> SyntheticRecord(TestRng& rng, int paths) {
   return record;
 }
 
+// Ceres' LM with a dense QR solver, at most `iterations` iterations.
+ceres::Solver::Summary SolveDense(ceres::Problem* problem, int iterations) {
+  ceres::Solver::Options options;
+  options.max_num_iterations = iterations;
+  options.linear_solver_type = ceres::DENSE_QR;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, problem, &summary);
+  return summary;
+}
+
 // The residual's Jacobian against Richardson-extrapolated central differences
 // of the residual itself, each partial times its parameter's range compared
 // with the largest such product (per-component relative errors mean nothing
@@ -169,11 +179,7 @@ TEST(PixelResidual, OverflowingTrialStepsAreRejectedAndLogged) {
     if (i != kSigmaCA) fixed.push_back(i);
   }
   ConfigureFurParameterBlock(&problem, x.v.data(), fixed);
-  ceres::Solver::Options options;
-  options.max_num_iterations = 20;
-  options.linear_solver_type = ceres::DENSE_QR;
-  ceres::Solver::Summary summary;
-  ceres::Solve(options, &problem, &summary);
+  const ceres::Solver::Summary summary = SolveDense(&problem, 20);
   EXPECT_GT(log.count(), 0) << summary.FullReport();
   ASSERT_FALSE(log.entries().empty());
   EXPECT_EQ(log.entries()[0].pixel.x, 5);
@@ -208,11 +214,7 @@ TEST(FurProblem, BoundsHoldAndFixedParametersStayBitIdentical) {
   const std::vector<int> fixed = ParseFixedParameters("kappa, g");
   ASSERT_EQ(fixed, (std::vector<int>{kKappa, kG}));
   ConfigureFurParameterBlock(&problem, x.v.data(), fixed);
-  ceres::Solver::Options options;
-  options.max_num_iterations = 30;
-  options.linear_solver_type = ceres::DENSE_QR;
-  ceres::Solver::Summary summary;
-  ceres::Solve(options, &problem, &summary);
+  const ceres::Solver::Summary summary = SolveDense(&problem, 30);
   EXPECT_LT(summary.final_cost, summary.initial_cost);
   for (int i = 0; i < kNumFurParams; ++i) {
     EXPECT_GE(x[i], kFurParamBounds[i].lower) << kFurParamNames[i];
