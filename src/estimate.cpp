@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <optional>
 #include <sstream>
 
@@ -770,11 +771,11 @@ int RunEstimate(const EstimateOptions& o) {
   };
   std::optional<EffectEnergy> estimate_energy;
   if (!result.interrupted) try {
-    evaluate(e.init, "initial", &init_rel_mse);
+    if (o.render_initial) evaluate(e.init, "initial", &init_rel_mse);
     EffectEnergy energy;
     evaluate(result.params, "estimate", &rel_mse, &energy);
     if (rel_mse) estimate_energy = energy;
-    sd = Uncertainty(o, e, result.params, &undetermined, &result.notes);
+    if (o.uncertainty) sd = Uncertainty(o, e, result.params, &undetermined, &result.notes);
     if (!undetermined.empty()) {
       std::string names;
       for (const std::string& n : undetermined) names += (names.empty() ? "" : ", ") + n;
@@ -852,6 +853,36 @@ int RunEstimate(const EstimateOptions& o) {
                result.interrupted ? " (interrupted)" : "", rel_mse_text.c_str(),
                (out / "result.json").string().c_str());
   return result.interrupted ? kInterruptedExitStatus : 0;
+}
+
+std::vector<double> ProbeLosses(const EstimateOptions& o, const std::vector<FurParams<double>>& points,
+                                const ProbeOptions& probe) {
+  const Experiment e = SetUpExperiment(o);
+  const PixelSampler sampler(e.pool, PixelSampling::kUniform);
+  Rng rng(HashSeed(probe.seed, {0x41}));
+  std::vector<PixelRef> pixels;
+  for (const SampledPixel& s : sampler.Draw(probe.pixels, rng)) pixels.push_back(sampler.pixel(s.index));
+  size_t all_pixels = 0;
+  for (const Image& t : e.targets) all_pixels += t.pixels.size();
+  const double covered_fraction = double(e.pool.size()) / double(all_pixels);
+  std::vector<double> losses;
+  for (const FurParams<double>& p : points) {
+    if (Interrupted()) throw Interruption("probe interrupted");
+    const auto first = TracePixels(e, pixels, p, probe.spp, HashSeed(probe.seed, {0x42}));
+    const auto second = TracePixels(e, pixels, p, probe.spp, HashSeed(probe.seed, {0x43}));
+    double sum = 0.0;
+    int used = 0;  // pixels with a non-finite value are left out, as in the solvers
+    for (size_t j = 0; j < pixels.size(); ++j) {
+      const double t = pixels[j].target;
+      const double term = (t - ReplayPath(*first[j], p, e.setup.config)) *
+                          (t - ReplayPath(*second[j], p, e.setup.config)) * RelativeWeight(t);
+      if (!std::isfinite(term)) continue;
+      sum += term;
+      ++used;
+    }
+    losses.push_back(used > 0 ? covered_fraction * sum / used : std::numeric_limits<double>::quiet_NaN());
+  }
+  return losses;
 }
 
 }  // namespace hairceres

@@ -5,8 +5,10 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "cost/pixel_sampling.h"
+#include "render/fur_params.h"
 
 namespace CLI {
 class App;
@@ -51,6 +53,10 @@ struct EstimateOptions {
   // Target and final evaluation renders.
   int target_spp = 1024;
   int eval_spp = 1024;
+  // Parts of the final evaluation that the reports skip where a run would
+  // repeat them (the initial values' render) or not use them.
+  bool render_initial = true;  // initial.exr/png and init_image_rel_mse
+  bool uncertainty = true;     // standard deviations from ceres::Covariance
 };
 
 void AddEstimateOptions(CLI::App& app, EstimateOptions* options);
@@ -58,5 +64,25 @@ void AddEstimateOptions(CLI::App& app, EstimateOptions* options);
 // Runs one estimate and writes result.json, history.csv and the images into
 // options.out_dir. Returns the exit status (130 when interrupted).
 int RunEstimate(const EstimateOptions& options);
+
+// A fixed yardstick for parameters, common to both solvers (whose own losses
+// use different pixels and samples): `pixels` pixels drawn once, uniformly
+// from the covered pool, each with two independent sets of `spp` paths whose
+// seeds are the same for every point (common random numbers, so differences
+// between points are not noise). The loss is
+//   pool/all pixels * mean_j (t_j - I1_j)(t_j - I2_j) / (t_j^2 + 0.01),
+// an unbiased estimate of image_rel_mse without the evaluation render's own
+// noise (the product of independent errors has the squared error's mean).
+struct ProbeOptions {
+  int pixels = 256;
+  int spp = 32;
+  uint64_t seed = 0x9be;
+};
+
+// The probe loss of each of `points` on the experiment `options` describes
+// (scene, target, truth, threads). Throws Interruption on Ctrl-C.
+std::vector<double> ProbeLosses(const EstimateOptions& options,
+                                const std::vector<FurParams<double>>& points,
+                                const ProbeOptions& probe);
 
 }  // namespace hairceres

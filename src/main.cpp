@@ -8,6 +8,7 @@
 #include "commands.h"
 #include "estimate.h"
 #include "interrupt.h"
+#include "reports.h"
 #include "cost/parameter_block.h"
 #include "render/image_io.h"
 #include "render/scene.h"
@@ -41,6 +42,10 @@ int main(int argc, char** argv) {
   hairceres::AddBcsdfCommand(app, &bcsdf_options);
   hairceres::RenderCommandOptions render_options;
   hairceres::AddRenderCommand(app, &render_options);
+  hairceres::CompareOptions compare_options;
+  const CLI::App* compare = hairceres::AddCompareCommand(app, &compare_options);
+  hairceres::SweepOptions sweep_options;
+  const CLI::App* sweep = hairceres::AddSweepCommand(app, &sweep_options);
 
   try {
     app.parse(argc, argv);
@@ -60,6 +65,8 @@ int main(int argc, char** argv) {
   try {
     if (app.got_subcommand("bcsdf")) return hairceres::RunBcsdfCommand(bcsdf_options);
     if (app.got_subcommand("render")) return hairceres::RunRenderCommand(render_options);
+    if (app.got_subcommand("compare")) return hairceres::RunCompareCommand(compare_options, *compare);
+    if (app.got_subcommand("sweep")) return hairceres::RunSweepCommand(sweep_options, *sweep);
     return hairceres::RunEstimate(estimate_options);
   } catch (const hairceres::Interruption& e) {
     std::cerr << "hairceres: " << e.what() << "; nothing written\n";

@@ -1,0 +1,52 @@
+// The report subcommands: `hairceres compare` (Adam against LM on one
+// experiment) and `hairceres sweep` (accuracy against time over solver
+// settings). Both compose RunEstimate, one output folder per run, and write
+// report.html plus a JSON summary beside them.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "estimate.h"
+
+namespace CLI {
+class App;
+}
+
+namespace hairceres {
+
+struct CompareOptions {
+  EstimateOptions estimate;  // both runs' settings; solver, out_dir and time_budget are set per run
+  std::string out_dir = "out/compare";
+  double time_budget = 600.0;  // Adam runs this long; LM stops by its own rule, at the latest then
+  ProbeOptions probe;
+  int probe_points = 100;  // a long history is thinned to about this many probed estimates
+};
+
+// Adds the `compare` subcommand (the estimator's options, less --solver).
+CLI::App* AddCompareCommand(CLI::App& app, CompareOptions* options);
+// `command` is the parsed subcommand, for the command lines in the report.
+int RunCompareCommand(const CompareOptions& options, const CLI::App& command);
+
+struct SweepOptions {
+  EstimateOptions estimate;  // settings common to every run
+  std::string out_dir = "out/sweep";
+  // Unless --eval-spp is given, the runs' final renders use 64 paths (their
+  // image error is the probe's; image_rel_mse is informational here).
+  int default_eval_spp = 64;
+  bool quick = false;
+  double run_budget = 0.0;  // seconds per run; 0: 60 (--quick: 10)
+  std::vector<std::string> solvers = {"lm", "adam"};
+  // The grid, per solver a full factorial of its lists (empty: the mode's
+  // defaults); Adam always includes the paper's 16/8192/128.
+  std::vector<int> lm_pixels, lm_spp, lm_deriv_spp;
+  std::vector<int> batch, spp, deriv_spp;
+  // The final image error of each run; larger than compare's probe since it
+  // measures one estimate per run.
+  ProbeOptions probe = {512, 64};
+};
+
+CLI::App* AddSweepCommand(CLI::App& app, SweepOptions* options);
+int RunSweepCommand(const SweepOptions& options, const CLI::App& command);
+
+}  // namespace hairceres

@@ -1,0 +1,408 @@
+// The report commands end to end on the tiny scene (tests/scenes/tiny.json),
+// with short runs: `compare` and `sweep` write a well-formed, self-contained
+// report.html (every file it references exists and is not empty; headless
+// Chromium loads it where installed), compare.json and sweep.json follow
+// their schemas, and Ctrl-C keeps what finished. The HTML checker itself is
+// tested on pages it must reject.
+#include <signal.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "cost/parameter_block.h"
+#include "report_check.h"
+#include "test_support.h"
+
+namespace hairceres {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+using testing::ReadText;
+
+const std::string kTinyScene = std::string(HAIRCERES_SOURCE_DIR) + "/tests/scenes/tiny.json";
+
+// Free: eta, kappa, sigma_c_a (the tiny scene's best determined); started
+// away from the truth.
+std::string WriteCommonInputs(const fs::path& dir) {
+  FurParams<double> init = SeedTruth();
+  init[3] = 1.4;   // eta
+  init[5] = 0.6;   // kappa
+  init[6] = 2.0;   // sigma_c_a
+  std::ofstream(dir / "truth.json") << FurParamsToJson(SeedTruth()).dump();
+  std::ofstream(dir / "init.json") << FurParamsToJson(init).dump();
+  return "--scene " + kTinyScene + " --truth " + (dir / "truth.json").string() + " --init " +
+         (dir / "init.json").string() +
+         " --fix alpha,beta_m,beta_n,l,sigma_m_s,sigma_m_a,g --threads 2 --target-spp 512 --eval-spp 128";
+}
+
+// Short runs of both solvers (a few seconds each).
+const char* const kShortRuns =
+    " --lm-outer 6 --lm-pixels 64 --lm-spp 32 --lm-deriv-spp 64 --adam-steps 40 --batch 16 --spp 128"
+    " --deriv-spp 32 --lr 0.02";
+
+// Every src/href of the page: a relative path to a non-empty file beside it
+// (no network, no absolute paths), or an in-page anchor.
+void ExpectSelfContained(const fs::path& page) {
+  const std::string html = ReadText(page);
+  const testing::HtmlCheck check = testing::CheckHtml(html);
+  EXPECT_TRUE(check.problems.empty()) << check.problems.front();
+  EXPECT_EQ(std::count(check.elements.begin(), check.elements.end(), "html"), 1);
+  EXPECT_EQ(std::count(check.elements.begin(), check.elements.end(), "body"), 1);
+  EXPECT_EQ(html.rfind("<!DOCTYPE html>", 0), 0u);
+  EXPECT_FALSE(check.references.empty());
+  for (const std::string& ref : check.references) {
+    if (ref.rfind("#", 0) == 0) continue;
+    EXPECT_EQ(ref.find("://"), std::string::npos) << ref;
+    EXPECT_NE(ref.front(), '/') << ref;
+    const fs::path file = page.parent_path() / ref;
+    ASSERT_TRUE(fs::is_regular_file(file)) << ref;
+    EXPECT_GT(fs::file_size(file), 0u) << ref;
+  }
+}
+
+std::string ChromiumPath() {
+  for (const char* name : {"chromium", "chromium-browser", "google-chrome"}) {
+    const std::string probe = std::string("command -v ") + name + " >/dev/null 2>&1";
+    if (std::system(probe.c_str()) == 0) return name;
+  }
+  return "";
+}
+
+// Headless Chromium loads the page from disk without errors: a copy of it
+// with a script that records load errors and undecoded images on the root
+// element, read back from the DOM Chromium dumps after the load event.
+void ExpectChromiumLoads(const fs::path& page, const std::string& heading, int expected_images) {
+  const std::string chromium = ChromiumPath();
+  if (chromium.empty()) GTEST_SKIP() << "chromium is not installed";
+  const fs::path dir = page.parent_path();
+  const std::string recorder =
+      "<script>window.addEventListener('error',function(e){var r=document.documentElement;"
+      "r.setAttribute('data-errors',(r.getAttribute('data-errors')||'')+' '+(e.message||(e.target&&"
+      "(e.target.src||e.target.href))));},true);window.addEventListener('load',function(){var bad=[];"
+      "for(var i=0;i<document.images.length;++i){var m=document.images[i];if(!m.complete||m.naturalWidth==0)"
+      "bad.push(m.getAttribute('src'));}var r=document.documentElement;r.setAttribute('data-broken-images',"
+      "bad.join(' '));r.setAttribute('data-images',String(document.images.length));});</script>";
+  std::string html = ReadText(page);
+  const size_t head = html.find("<head>");
+  ASSERT_NE(head, std::string::npos);
+  html.insert(head + 6, recorder);
+  const fs::path copy = dir / "chromium_check.html", profile = dir / "chromium-profile";
+  std::ofstream(copy) << html;
+  const std::string cmd = chromium + " --headless --no-sandbox --disable-gpu --no-first-run --user-data-dir=" +
+                          profile.string() + " --virtual-time-budget=5000 --dump-dom file://" +
+                          fs::absolute(copy).string() + " >" + (dir / "dom.html").string() + " 2>" +
+                          (dir / "chromium.err").string();
+  const int status = std::system(cmd.c_str());
+  const std::string dom = ReadText(dir / "dom.html");
+  const std::string root = dom.substr(0, dom.find('>', dom.find("<html")));
+  for (const fs::path& p : {copy, profile, dir / "dom.html", dir / "chromium.err"}) fs::remove_all(p);
+  ASSERT_EQ(status, 0);
+  EXPECT_NE(dom.find(heading), std::string::npos) << dom.substr(0, 500);
+  EXPECT_NE(dom.find("<svg"), std::string::npos);
+  EXPECT_NE(root.find("data-broken-images=\"\""), std::string::npos) << root;
+  // The attributes the script set on <html> (the script's own text names them too).
+  EXPECT_EQ(root.find("data-errors"), std::string::npos) << root;
+  const size_t images = root.find("data-images=\"");
+  ASSERT_NE(images, std::string::npos);
+  EXPECT_EQ(std::atoi(root.c_str() + images + 13), expected_images);
+}
+
+void ExpectNoTemporaryFiles(const fs::path& dir) {
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+  }
+}
+
+void ExpectParamsObject(const json& j, const std::string& what) {
+  ASSERT_TRUE(j.is_object()) << what;
+  EXPECT_EQ(j.size(), size_t(kNumFurParams)) << what;
+  for (const std::string_view name : kFurParamNames) {
+    EXPECT_TRUE(j[std::string(name)].is_number()) << what << "." << name;
+  }
+}
+
+// One compare run shared by the tests of its outputs.
+class CompareReport : public ::testing::Test {
+ protected:
+  // Runs the command once per process, on first use.
+  static const testing::CommandResult& Run() {
+    if (result_) return *result_;
+    dir_ = new fs::path(fs::path(::testing::TempDir()) / ("hairceres_CompareReport_" + std::to_string(::getpid())));
+    fs::remove_all(*dir_);
+    fs::create_directories(*dir_);
+    const std::string args = "compare " + WriteCommonInputs(*dir_) + kShortRuns +
+                             " --probe-pixels 64 --probe-spp 32 --time-budget 60 --out " + (*dir_ / "cmp").string();
+    result_ = new testing::CommandResult(testing::RunCli(args, *dir_));
+    return *result_;
+  }
+  static void TearDownTestSuite() {
+    if (dir_) fs::remove_all(*dir_);
+    delete dir_;
+    delete result_;
+    dir_ = nullptr;
+    result_ = nullptr;
+  }
+  static fs::path Out() { return *dir_ / "cmp"; }
+
+  static fs::path* dir_;
+  static testing::CommandResult* result_;
+};
+fs::path* CompareReport::dir_ = nullptr;
+testing::CommandResult* CompareReport::result_ = nullptr;
+
+TEST_F(CompareReport, CompareJsonFollowsItsSchemaAndThePageIsSelfContained) {
+  ASSERT_EQ(Run().status, 0) << Run().err;
+  const json j = json::parse(ReadText(Out() / "compare.json"));
+  EXPECT_EQ(j["interrupted"], false);
+  EXPECT_EQ(j["seed"], 1);
+  EXPECT_TRUE(j["probe"]["measured"].get<bool>());
+  ASSERT_TRUE(j["loss_levels"].is_array());
+  EXPECT_FALSE(j["loss_levels"].empty());
+  for (const char* solver : {"lm", "adam"}) {
+    SCOPED_TRACE(solver);
+    const json& s = j["solvers"][solver];
+    ExpectParamsObject(s["params"], "params");
+    ExpectParamsObject(s["errors"], "errors");
+    ExpectParamsObject(s["relative_errors"], "relative_errors");
+    ASSERT_TRUE(s["uncertainty"].is_object());
+    EXPECT_GE(s["image_rel_mse"].get<double>(), 0.0);
+    EXPECT_GT(s["wall_seconds"].get<double>(), 0.0);
+    EXPECT_GE(s["param_rms_error"].get<double>(), 0.0);
+    EXPECT_EQ(s["interrupted"], false);
+    EXPECT_TRUE(s["final_loss"].is_number());
+    // The result files it names, whose parameters it repeats.
+    const json result = json::parse(ReadText(Out() / s["result"].get<std::string>()));
+    EXPECT_EQ(result["params"], s["params"]);
+    EXPECT_EQ(result["solver"], solver);
+    EXPECT_TRUE(fs::is_regular_file(Out() / s["history"].get<std::string>()));
+    // Errors are estimate minus truth.
+    EXPECT_DOUBLE_EQ(s["errors"]["eta"].get<double>(),
+                     s["params"]["eta"].get<double>() - result["truth"]["eta"].get<double>());
+    ASSERT_EQ(s["time_to_loss"].size(), j["loss_levels"].size());
+    double previous = 0.0;
+    for (size_t k = 0; k < s["time_to_loss"].size(); ++k) {
+      const json& t = s["time_to_loss"][k];
+      EXPECT_EQ(t["loss"], j["loss_levels"][k]);
+      if (t["seconds"].is_null()) continue;
+      // Lower levels take at least as long, and no longer than the run.
+      EXPECT_GE(t["seconds"].get<double>(), previous);
+      EXPECT_LE(t["seconds"].get<double>(), s["wall_seconds"].get<double>());
+      previous = t["seconds"].get<double>();
+    }
+    EXPECT_EQ(s["trajectory"]["seconds"].size(), s["trajectory"]["loss"].size());
+    EXPECT_EQ(s["trajectory"]["seconds"].front(), 0.0);
+    EXPECT_NE(j["commands"][solver].get<std::string>().find("--solver " + std::string(solver)), std::string::npos);
+  }
+  // Both start from the same estimate, measured the same way.
+  EXPECT_EQ(j["solvers"]["lm"]["initial_loss"], j["solvers"]["adam"]["initial_loss"]);
+  EXPECT_EQ(j["solvers"]["lm"]["trajectory"]["loss"].back(), j["solvers"]["lm"]["final_loss"]);
+  EXPECT_EQ(j["adam_final_loss"], j["solvers"]["adam"]["final_loss"]);
+  ASSERT_TRUE(j["adam_time_to_final_loss"].is_number());
+  // Null when LM never reaches that loss, or starts below it (Adam ended
+  // above the initial loss: no time to compare).
+  if (j["lm_time_to_adam_final_loss"].is_number() && j["lm_time_to_adam_final_loss"].get<double>() > 0.0) {
+    EXPECT_DOUBLE_EQ(j["lm_speedup_at_adam_final_loss"].get<double>(),
+                     j["adam_time_to_final_loss"].get<double>() / j["lm_time_to_adam_final_loss"].get<double>());
+  } else {
+    EXPECT_TRUE(j["lm_speedup_at_adam_final_loss"].is_null());
+  }
+  EXPECT_NE(j["commands"]["compare"].get<std::string>().find("hairceres compare"), std::string::npos);
+
+  ExpectSelfContained(Out() / "report.html");
+  ExpectNoTemporaryFiles(Out());
+  const std::string html = ReadText(Out() / "report.html");
+  // The image grid with its error maps and colour bar, the table, the commands.
+  for (const char* part : {"lm/estimate.png", "adam/estimate.png", "error_initial.png", "error_lm.png",
+                           "error_adam.png", "linearGradient", "sigma_c_a", "hairceres --solver adam",
+                           "max_depth"}) {
+    EXPECT_NE(html.find(part), std::string::npos) << part;
+  }
+}
+
+// Separate, so that without Chromium the test reports a skip, not a pass.
+TEST_F(CompareReport, ChromiumLoadsThePage) {
+  if (ChromiumPath().empty()) GTEST_SKIP() << "chromium is not installed";
+  ASSERT_EQ(Run().status, 0) << Run().err;
+  // target, initial, two estimates and three error maps.
+  ExpectChromiumLoads(Out() / "report.html", "Adam against LM", 7);
+}
+
+// One small sweep shared by the tests of its outputs: two LM points, one
+// Adam point and the paper's Adam, 2 s of estimation each at most.
+class SweepReport : public ::testing::Test {
+ protected:
+  // Runs the command once per process, on first use.
+  static const testing::CommandResult& Run() {
+    if (result_) return *result_;
+    dir_ = new fs::path(fs::path(::testing::TempDir()) / ("hairceres_SweepReport_" + std::to_string(::getpid())));
+    fs::remove_all(*dir_);
+    fs::create_directories(*dir_);
+    const std::string args = "sweep " + WriteCommonInputs(*dir_) +
+                             " --lm-outer 4 --lm-pixels 32 --lm-spp 16 --lm-deriv-spp 32,64 --batch 16 --spp 64"
+                             " --deriv-spp 16 --lr 0.02 --run-budget 2 --probe-pixels 64 --probe-spp 16 --out " +
+                             (*dir_ / "sweep").string();
+    result_ = new testing::CommandResult(testing::RunCli(args, *dir_));
+    return *result_;
+  }
+  static void TearDownTestSuite() {
+    if (dir_) fs::remove_all(*dir_);
+    delete dir_;
+    delete result_;
+    dir_ = nullptr;
+    result_ = nullptr;
+  }
+  static fs::path Out() { return *dir_ / "sweep"; }
+
+  static fs::path* dir_;
+  static testing::CommandResult* result_;
+};
+fs::path* SweepReport::dir_ = nullptr;
+testing::CommandResult* SweepReport::result_ = nullptr;
+
+TEST_F(SweepReport, SweepJsonFollowsItsSchemaMarksTheParetoFrontsAndThePageIsSelfContained) {
+  ASSERT_EQ(Run().status, 0) << Run().err;
+  const json j = json::parse(ReadText(Out() / "sweep.json"));
+  EXPECT_EQ(j["interrupted"], false);
+  EXPECT_EQ(j["finished"], true);
+  EXPECT_EQ(j["run_budget"], 2.0);
+  ASSERT_EQ(j["runs"].size(), 4u);
+  const std::vector<std::string> ids = {"lm_p32_s16_d32", "lm_p32_s16_d64", "adam_b16_s64_d16", "adam_b16_s8192_d128"};
+  for (size_t i = 0; i < ids.size(); ++i) {
+    const json& r = j["runs"][i];
+    SCOPED_TRACE(ids[i]);
+    EXPECT_EQ(r["id"], ids[i]);
+    EXPECT_EQ(r["paper"], i == 3);
+    EXPECT_EQ(r["done"], true);
+    EXPECT_EQ(r["solver"], i < 2 ? "lm" : "adam");
+    EXPECT_EQ(r["settings"].size(), 3u);
+    EXPECT_GT(r["wall_seconds"].get<double>(), 0.0);
+    EXPECT_LE(r["wall_seconds"].get<double>(), 2.0 + 30.0);  // the budget, give or take an iteration
+    EXPECT_GE(r["image_rel_mse"].get<double>(), 0.0);
+    EXPECT_TRUE(r["probe_loss"].is_number());
+    EXPECT_GE(r["param_rms_error"].get<double>(), 0.0);
+    const json result = json::parse(ReadText(Out() / r["result"].get<std::string>()));
+    EXPECT_EQ(result["solver"], r["solver"]);
+    EXPECT_EQ(result["wall_seconds"], r["wall_seconds"]);
+    EXPECT_NE(r["command"].get<std::string>().find("--out " + (Out() / "runs" / ids[i]).string()), std::string::npos);
+  }
+  // Each front holds exactly the runs no other run beats in both time and error.
+  for (const auto& [front_key, error_key] : {std::pair<std::string, std::string>{"pareto_image", "probe_loss"},
+                                             {"pareto_params", "param_rms_error"}}) {
+    SCOPED_TRACE(front_key);
+    std::set<std::string> front;
+    for (const json& id : j[front_key]) front.insert(id.get<std::string>());
+    EXPECT_FALSE(front.empty());
+    for (const json& a : j["runs"]) {
+      bool dominated = false;
+      for (const json& b : j["runs"]) {
+        const double ta = a["wall_seconds"], tb = b["wall_seconds"], ea = a[error_key], eb = b[error_key];
+        dominated = dominated || (tb <= ta && eb <= ea && (tb < ta || eb < ea));
+      }
+      EXPECT_EQ(front.count(a["id"].get<std::string>()) == 1, !dominated) << a["id"];
+      EXPECT_EQ(a[front_key].get<bool>(), !dominated) << a["id"];
+    }
+    const std::string corner_key = front_key == "pareto_image" ? "image" : "params";
+    EXPECT_EQ(j["front_corners"][corner_key]["fastest"], j[front_key].front());
+    EXPECT_EQ(j["front_corners"][corner_key]["most_accurate"], j[front_key].back());
+  }
+
+  ExpectSelfContained(Out() / "report.html");
+  ExpectNoTemporaryFiles(Out());
+  const std::string html = ReadText(Out() / "report.html");
+  for (const char* part : {"Pareto front", "paper", "adam_b16_s8192_d128", "hairceres sweep"}) {
+    EXPECT_NE(html.find(part), std::string::npos) << part;
+  }
+}
+
+TEST_F(SweepReport, ChromiumLoadsThePage) {
+  if (ChromiumPath().empty()) GTEST_SKIP() << "chromium is not installed";
+  ASSERT_EQ(Run().status, 0) << Run().err;
+  ExpectChromiumLoads(Out() / "report.html", "Accuracy against time", 0);
+}
+
+TEST(HtmlChecker, RejectsBadNestingAndUnclosedElements) {
+  EXPECT_TRUE(testing::CheckHtml("<!DOCTYPE html><html><body><p>a<br>b<img src='x.png'></p><svg><circle/></svg></body></html>")
+                  .problems.empty());
+  EXPECT_FALSE(testing::CheckHtml("<html><body><p><b>a</p></b></body></html>").problems.empty());
+  EXPECT_FALSE(testing::CheckHtml("<html><body><div></body></html>").problems.empty());
+  EXPECT_FALSE(testing::CheckHtml("<html><body><img src=x.png></body></html>").problems.empty());
+  EXPECT_FALSE(testing::CheckHtml("<html><body></body></html></html>").problems.empty());
+  const testing::HtmlCheck refs = testing::CheckHtml("<a href=\"r.json\">r</a><img src='a.png'/>");
+  EXPECT_EQ(refs.references, (std::vector<std::string>{"r.json", "a.png"}));
+}
+
+class ReportInterrupt : public testing::CliTest {};
+
+TEST_F(ReportInterrupt, CompareKeepsTheFinishedRunAndWritesWhatItHas) {
+  // LM finishes; Adam (unbounded steps, a long budget) is interrupted.
+  const std::string inputs = WriteCommonInputs(dir_);
+  std::vector<std::string> args = {"compare"};
+  std::istringstream words(inputs +
+                           " --lm-outer 4 --lm-pixels 64 --lm-spp 32 --lm-deriv-spp 64 --batch 16 --spp 128"
+                           " --deriv-spp 32 --time-budget 600 --out " + (dir_ / "cmp").string());
+  for (std::string w; words >> w;) args.push_back(w);
+  const pid_t pid = Start(args);
+  ASSERT_GT(pid, 0);
+  EXPECT_TRUE(WaitForStderr(pid, "adam iteration   10")) << ReadText(dir_ / "stderr");
+  ::kill(pid, SIGINT);
+  const testing::CommandResult r = Finish(pid);
+  EXPECT_EQ(r.status, 130) << r.err;
+  const json lm = json::parse(ReadText(dir_ / "cmp" / "lm" / "result.json"));
+  EXPECT_EQ(lm["interrupted"], false);
+  EXPECT_TRUE(lm["image_rel_mse"].is_number());
+  EXPECT_GT(fs::file_size(dir_ / "cmp" / "lm" / "estimate.png"), 0u);
+  const json adam = json::parse(ReadText(dir_ / "cmp" / "adam" / "result.json"));
+  EXPECT_EQ(adam["interrupted"], true);
+  const json j = json::parse(ReadText(dir_ / "cmp" / "compare.json"));
+  EXPECT_EQ(j["interrupted"], true);
+  EXPECT_EQ(j["solvers"]["lm"]["params"], lm["params"]);
+  EXPECT_EQ(j["solvers"]["adam"]["interrupted"], true);
+  EXPECT_TRUE(j["lm_speedup_at_adam_final_loss"].is_null());
+  ExpectSelfContained(dir_ / "cmp" / "report.html");
+  ExpectNoTemporaryFiles(dir_ / "cmp");
+}
+
+TEST_F(ReportInterrupt, SweepKeepsTheFinishedRunsAndWritesWhatItHas) {
+  // The LM run finishes; the first Adam run (a long budget) is interrupted;
+  // the paper's Adam never starts.
+  std::vector<std::string> args = {"sweep"};
+  std::istringstream words(WriteCommonInputs(dir_) +
+                           " --lm-outer 3 --lm-pixels 32 --lm-spp 16 --lm-deriv-spp 32 --batch 4 --spp 16 --deriv-spp 4"
+                           " --run-budget 600 --probe-pixels 32 --probe-spp 8 --out " + (dir_ / "sweep").string());
+  for (std::string w; words >> w;) args.push_back(w);
+  const pid_t pid = Start(args);
+  ASSERT_GT(pid, 0);
+  EXPECT_TRUE(WaitForStderr(pid, "adam iteration   10")) << ReadText(dir_ / "stderr");
+  ::kill(pid, SIGINT);
+  const testing::CommandResult r = Finish(pid);
+  EXPECT_EQ(r.status, 130) << r.err;
+  const json j = json::parse(ReadText(dir_ / "sweep" / "sweep.json"));
+  EXPECT_EQ(j["interrupted"], true);
+  ASSERT_EQ(j["runs"].size(), 3u);
+  EXPECT_EQ(j["runs"][0]["done"], true);
+  EXPECT_TRUE(j["runs"][0]["probe_loss"].is_number());
+  EXPECT_EQ(j["runs"][1]["interrupted"], true);
+  EXPECT_EQ(j["runs"][1]["done"], false);
+  EXPECT_EQ(j["runs"][2]["done"], false);
+  EXPECT_EQ(j["pareto_image"], json::array({"lm_p32_s16_d32"}));
+  const json lm = json::parse(ReadText(dir_ / "sweep" / "runs" / "lm_p32_s16_d32" / "result.json"));
+  EXPECT_EQ(lm["interrupted"], false);
+  EXPECT_EQ(json::parse(ReadText(dir_ / "sweep" / "runs" / "adam_b4_s16_d4" / "result.json"))["interrupted"], true);
+  EXPECT_FALSE(fs::exists(dir_ / "sweep" / "runs" / "adam_b16_s8192_d128"));
+  ExpectSelfContained(dir_ / "sweep" / "report.html");
+  ExpectNoTemporaryFiles(dir_ / "sweep");
+}
+
+}  // namespace
+}  // namespace hairceres
