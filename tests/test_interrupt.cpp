@@ -40,17 +40,6 @@ class Interrupt : public testing::TinySceneCliTest {
     return Write("in/larger.json", doc.dump());
   }
 
-  // Starts the CLI, waits for `marker` on its stderr, sends SIGINT and waits
-  // for the end.
-  testing::CommandResult InterruptAt(const std::vector<std::string>& args, const std::string& marker,
-                                     const std::vector<std::string>& env = {}) {
-    const pid_t pid = Start(args, env);
-    EXPECT_GT(pid, 0);
-    EXPECT_TRUE(WaitForStderr(pid, marker)) << "never saw " << marker << " in " << ReadText(dir_ / "stderr");
-    ::kill(pid, SIGINT);
-    return Finish(pid);
-  }
-
   // The estimate's result.json after an interruption: the schema's keys,
   // "interrupted": true, and finite parameters inside their bounds.
   json ExpectInterruptedResult(const fs::path& folder) {

@@ -4,13 +4,13 @@
 // Chromium loads it where installed), compare.json and sweep.json follow
 // their schemas, and Ctrl-C keeps what finished. The HTML checker itself is
 // tested on pages it must reject.
-#include <signal.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <string>
@@ -132,34 +132,39 @@ void ExpectParamsObject(const json& j, const std::string& what) {
   }
 }
 
-// One compare run shared by the tests of its outputs.
-class CompareReport : public ::testing::Test {
+// The tests of one report command's outputs share one run of it, made once
+// per process on first use (Command::Args gives its arguments, writing inputs
+// into the folder it is given; the output goes to out/ there); the folder goes
+// when the suite ends.
+template <typename Command>
+class SharedRunTest : public ::testing::Test {
  protected:
-  // Runs the command once per process, on first use.
   static const testing::CommandResult& Run() {
-    if (result_) return *result_;
-    dir_ = new fs::path(fs::path(::testing::TempDir()) / ("hairceres_CompareReport_" + std::to_string(::getpid())));
-    fs::remove_all(*dir_);
-    fs::create_directories(*dir_);
-    const std::string args = "compare " + WriteCommonInputs(*dir_) + kShortRuns +
-                             " --probe-pixels 64 --probe-spp 32 --time-budget 60 --out " + (*dir_ / "cmp").string();
-    result_ = new testing::CommandResult(testing::RunCli(args, *dir_));
+    if (!result_) {
+      dir_ = fs::path(::testing::TempDir()) / ("hairceres_" + std::string(Command::kName) + "_" + std::to_string(::getpid()));
+      fs::remove_all(dir_);
+      fs::create_directories(dir_);
+      result_ = testing::RunCli(Command::Args(dir_) + " --out " + (dir_ / "out").string(), dir_);
+    }
     return *result_;
   }
   static void TearDownTestSuite() {
-    if (dir_) fs::remove_all(*dir_);
-    delete dir_;
-    delete result_;
-    dir_ = nullptr;
-    result_ = nullptr;
+    if (result_) fs::remove_all(dir_);
+    result_.reset();
   }
-  static fs::path Out() { return *dir_ / "cmp"; }
+  static fs::path Out() { return dir_ / "out"; }
 
-  static fs::path* dir_;
-  static testing::CommandResult* result_;
+  static inline fs::path dir_;
+  static inline std::optional<testing::CommandResult> result_;
 };
-fs::path* CompareReport::dir_ = nullptr;
-testing::CommandResult* CompareReport::result_ = nullptr;
+
+struct CompareCommand {
+  static constexpr const char* kName = "CompareReport";
+  static std::string Args(const fs::path& dir) {
+    return "compare " + WriteCommonInputs(dir) + kShortRuns + " --probe-pixels 64 --probe-spp 32 --time-budget 60";
+  }
+};
+using CompareReport = SharedRunTest<CompareCommand>;
 
 TEST_F(CompareReport, CompareJsonFollowsItsSchemaAndThePageIsSelfContained) {
   ASSERT_EQ(Run().status, 0) << Run().err;
@@ -238,37 +243,17 @@ TEST_F(CompareReport, ChromiumLoadsThePage) {
   ExpectChromiumLoads(Out() / "report.html", "Adam against LM", 7);
 }
 
-// One small sweep shared by the tests of its outputs: two LM points, one
-// Adam point and the paper's Adam, 2 s of estimation each at most.
-class SweepReport : public ::testing::Test {
- protected:
-  // Runs the command once per process, on first use.
-  static const testing::CommandResult& Run() {
-    if (result_) return *result_;
-    dir_ = new fs::path(fs::path(::testing::TempDir()) / ("hairceres_SweepReport_" + std::to_string(::getpid())));
-    fs::remove_all(*dir_);
-    fs::create_directories(*dir_);
-    const std::string args = "sweep " + WriteCommonInputs(*dir_) +
-                             " --lm-outer 4 --lm-pixels 32 --lm-spp 16 --lm-deriv-spp 32,64 --batch 16 --spp 64"
-                             " --deriv-spp 16 --lr 0.02 --run-budget 2 --probe-pixels 64 --probe-spp 16 --out " +
-                             (*dir_ / "sweep").string();
-    result_ = new testing::CommandResult(testing::RunCli(args, *dir_));
-    return *result_;
+// A small sweep: two LM points, one Adam point and the paper's Adam, 2 s of
+// estimation each at most.
+struct SweepCommand {
+  static constexpr const char* kName = "SweepReport";
+  static std::string Args(const fs::path& dir) {
+    return "sweep " + WriteCommonInputs(dir) +
+           " --lm-outer 4 --lm-pixels 32 --lm-spp 16 --lm-deriv-spp 32,64 --batch 16 --spp 64 --deriv-spp 16"
+           " --lr 0.02 --run-budget 2 --probe-pixels 64 --probe-spp 16";
   }
-  static void TearDownTestSuite() {
-    if (dir_) fs::remove_all(*dir_);
-    delete dir_;
-    delete result_;
-    dir_ = nullptr;
-    result_ = nullptr;
-  }
-  static fs::path Out() { return *dir_ / "sweep"; }
-
-  static fs::path* dir_;
-  static testing::CommandResult* result_;
 };
-fs::path* SweepReport::dir_ = nullptr;
-testing::CommandResult* SweepReport::result_ = nullptr;
+using SweepReport = SharedRunTest<SweepCommand>;
 
 TEST_F(SweepReport, SweepJsonFollowsItsSchemaMarksTheParetoFrontsAndThePageIsSelfContained) {
   ASSERT_EQ(Run().status, 0) << Run().err;
@@ -342,21 +327,24 @@ TEST(HtmlChecker, RejectsBadNestingAndUnclosedElements) {
   EXPECT_EQ(refs.references, (std::vector<std::string>{"r.json", "a.png"}));
 }
 
-class ReportInterrupt : public testing::CliTest {};
+class ReportInterrupt : public testing::CliTest {
+ protected:
+  // The command line `words` (split at spaces), interrupted once Adam has
+  // taken ten steps.
+  testing::CommandResult InterruptAdam(const std::string& words) {
+    std::vector<std::string> args;
+    std::istringstream split(words);
+    for (std::string w; split >> w;) args.push_back(w);
+    return InterruptAt(args, "adam iteration   10");
+  }
+};
 
 TEST_F(ReportInterrupt, CompareKeepsTheFinishedRunAndWritesWhatItHas) {
   // LM finishes; Adam (unbounded steps, a long budget) is interrupted.
-  const std::string inputs = WriteCommonInputs(dir_);
-  std::vector<std::string> args = {"compare"};
-  std::istringstream words(inputs +
-                           " --lm-outer 4 --lm-pixels 64 --lm-spp 32 --lm-deriv-spp 64 --batch 16 --spp 128"
-                           " --deriv-spp 32 --time-budget 600 --out " + (dir_ / "cmp").string());
-  for (std::string w; words >> w;) args.push_back(w);
-  const pid_t pid = Start(args);
-  ASSERT_GT(pid, 0);
-  EXPECT_TRUE(WaitForStderr(pid, "adam iteration   10")) << ReadText(dir_ / "stderr");
-  ::kill(pid, SIGINT);
-  const testing::CommandResult r = Finish(pid);
+  const testing::CommandResult r =
+      InterruptAdam("compare " + WriteCommonInputs(dir_) +
+                    " --lm-outer 4 --lm-pixels 64 --lm-spp 32 --lm-deriv-spp 64 --batch 16 --spp 128"
+                    " --deriv-spp 32 --time-budget 600 --out " + (dir_ / "cmp").string());
   EXPECT_EQ(r.status, 130) << r.err;
   const json lm = json::parse(ReadText(dir_ / "cmp" / "lm" / "result.json"));
   EXPECT_EQ(lm["interrupted"], false);
@@ -376,16 +364,10 @@ TEST_F(ReportInterrupt, CompareKeepsTheFinishedRunAndWritesWhatItHas) {
 TEST_F(ReportInterrupt, SweepKeepsTheFinishedRunsAndWritesWhatItHas) {
   // The LM run finishes; the first Adam run (a long budget) is interrupted;
   // the paper's Adam never starts.
-  std::vector<std::string> args = {"sweep"};
-  std::istringstream words(WriteCommonInputs(dir_) +
-                           " --lm-outer 3 --lm-pixels 32 --lm-spp 16 --lm-deriv-spp 32 --batch 4 --spp 16 --deriv-spp 4"
-                           " --run-budget 600 --probe-pixels 32 --probe-spp 8 --out " + (dir_ / "sweep").string());
-  for (std::string w; words >> w;) args.push_back(w);
-  const pid_t pid = Start(args);
-  ASSERT_GT(pid, 0);
-  EXPECT_TRUE(WaitForStderr(pid, "adam iteration   10")) << ReadText(dir_ / "stderr");
-  ::kill(pid, SIGINT);
-  const testing::CommandResult r = Finish(pid);
+  const testing::CommandResult r =
+      InterruptAdam("sweep " + WriteCommonInputs(dir_) +
+                    " --lm-outer 3 --lm-pixels 32 --lm-spp 16 --lm-deriv-spp 32 --batch 4 --spp 16 --deriv-spp 4"
+                    " --run-budget 600 --probe-pixels 32 --probe-spp 8 --out " + (dir_ / "sweep").string());
   EXPECT_EQ(r.status, 130) << r.err;
   const json j = json::parse(ReadText(dir_ / "sweep" / "sweep.json"));
   EXPECT_EQ(j["interrupted"], true);

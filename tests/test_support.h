@@ -242,6 +242,17 @@ class CliTest : public TempDirTest {
     return false;
   }
 
+  // Starts the CLI, waits for `marker` on its stderr, sends SIGINT (Ctrl-C)
+  // and waits for the end.
+  CommandResult InterruptAt(const std::vector<std::string>& args, const std::string& marker,
+                            const std::vector<std::string>& env = {}) {
+    const pid_t pid = Start(args, env);
+    EXPECT_GT(pid, 0);
+    EXPECT_TRUE(WaitForStderr(pid, marker)) << "never saw " << marker << " in " << ReadText(dir_ / "stderr");
+    ::kill(pid, SIGINT);
+    return Finish(pid);
+  }
+
   // Waits for the started process to end; its exit status (-1 if killed).
   CommandResult Finish(pid_t pid) {
     int raw = 0;
