@@ -31,7 +31,7 @@ Range Padded(Range r, bool log) {
     const double d = log ? 0.5 : std::max(1e-3, 0.1 * std::abs(r.hi));
     return {r.lo - d, r.hi + d};
   }
-  const double pad = 0.04 * (r.hi - r.lo);
+  const double pad = 0.06 * (r.hi - r.lo);
   return {r.lo - pad, r.hi + pad};
 }
 
@@ -109,7 +109,8 @@ std::string SvgPlot::Render() const {
   xr = Padded(xr, o.log_x);
   yr = Padded(yr, o.log_y);
   // Plot area inside margins for tick labels, axis labels and the title.
-  const double left = 64, right = 12, top = o.title.empty() ? 12 : 28, bottom = 44;
+  const bool legend = std::any_of(series_.begin(), series_.end(), [](const PlotSeries& s) { return !s.name.empty(); });
+  const double left = 64, right = 12, top = (o.title.empty() ? 12 : 28) + (legend ? 16 : 0), bottom = 44;
   const double w = o.width - left - right, h = o.height - top - bottom;
   auto px = [&](double v) { return left + (AxisValue(v, o.log_x) - xr.lo) / (xr.hi - xr.lo) * w; };
   auto py = [&](double v) { return top + h - (AxisValue(v, o.log_y) - yr.lo) / (yr.hi - yr.lo) * h; };
@@ -193,17 +194,11 @@ std::string SvgPlot::Render() const {
   }
   svg << "</g>\n";
 
-  // Legend, top right inside the plot area, on a translucent white box.
-  double ly = top + 14;
-  const int named = int(std::count_if(series_.begin(), series_.end(),
-                                       [](const PlotSeries& s) { return !s.name.empty(); }));
-  if (named > 0) {
-    svg << "<rect x=\"" << Fixed(left + w - 134) << "\" y=\"" << Fixed(top + 2) << "\" width=\"130\" height=\""
-        << 14 * named + 4 << "\" fill=\"white\" fill-opacity=\"0.8\"/>\n";
-  }
+  // Legend: one row above the plot area, so that it never hides data.
+  double lx = left;
   for (const PlotSeries& s : series_) {
     if (s.name.empty()) continue;
-    const double lx = left + w - 130;
+    const double ly = top - 8;
     svg << "<line x1=\"" << Fixed(lx) << "\" y1=\"" << Fixed(ly - 4) << "\" x2=\"" << Fixed(lx + 18)
         << "\" y2=\"" << Fixed(ly - 4) << "\" stroke=\"" << s.colour << "\" stroke-width=\""
         << (s.line ? "1.5" : "0") << "\"" << (s.dashed ? " stroke-dasharray=\"5,3\"" : "") << "/>\n";
@@ -213,7 +208,7 @@ std::string SvgPlot::Render() const {
     }
     svg << "<text x=\"" << Fixed(lx + 22) << "\" y=\"" << Fixed(ly) << "\">" << XmlEscape(s.name)
         << "</text>\n";
-    ly += 14;
+    lx += 34 + 6.2 * double(s.name.size());
   }
   svg << "</svg>\n";
   return svg.str();
