@@ -8,7 +8,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <optional>
 #include <set>
@@ -164,11 +163,10 @@ std::string ImageGrid(const fs::path& out, const std::vector<SolverRun>& runs) {
 }
 
 // A plot per parameter of f(run, point, parameter) against time.
-// Fixed parameters (settings.fixed) are left out.
+// Parameters not estimated (fixed, or shown by no simulated effect) are left out.
 std::string ParameterPlots(const std::vector<SolverRun>& runs, const std::optional<FurParams<double>>& truth,
                            double left_edge, bool errors) {
-  const std::vector<std::string> fixed =
-      runs.front().run.result["settings"].value("fixed", std::vector<std::string>{});
+  const std::vector<std::string> fixed = NotEstimated(runs.front().run.result);
   std::string html = "<div class=\"plots\">\n";
   for (int i = 0; i < kNumFurParams; ++i) {
     const std::string name(kFurParamNames[i]);
@@ -222,6 +220,8 @@ CLI::App* AddCompareCommand(CLI::App& app, CompareOptions* o) {
   sub->add_option("--time-budget", o->time_budget,
                   "Seconds of Adam; LM stops by its own rule, at the latest then")
       ->check(CLI::PositiveNumber & FiniteNumber());
+  sub->add_flag("--report-only", o->report_only,
+                "Reuse the runs in <out>/lm and <out>/adam: measure and report again without running");
   sub->add_option("--probe-pixels", o->probe.pixels, "Pixels of the common loss measure")
       ->check(CLI::Range(1, 1 << 20));
   sub->add_option("--probe-spp", o->probe.spp, "Paths per pixel of each of its two path sets")
@@ -242,7 +242,8 @@ int RunCompareCommand(const CompareOptions& o, const CLI::App& command) {
 
   const std::vector<std::string> given = GivenArguments(command, {});
   const std::vector<std::string> passed_on =
-      GivenArguments(command, {"--out", "--time-budget", "--probe-pixels", "--probe-spp", "--probe-points"});
+      GivenArguments(command, {"--out", "--time-budget", "--probe-pixels", "--probe-spp", "--probe-points",
+                               "--report-only"});
   std::map<std::string, std::string> commands;
   {
     std::vector<std::string> words = {"hairceres", "compare"};
@@ -271,6 +272,10 @@ int RunCompareCommand(const CompareOptions& o, const CLI::App& command) {
       words.push_back(w);
     }
     commands[solver] = ShellCommand(words);
+    if (o.report_only) {
+      runs.push_back({solver, LoadEstimateRun(eo.out_dir), {}});
+      continue;
+    }
     std::fprintf(stderr, "compare: %s\n", commands[solver].c_str());
     int status = 0;
     try {
@@ -294,6 +299,11 @@ int RunCompareCommand(const CompareOptions& o, const CLI::App& command) {
   if (!runs.empty() && runs.front().run.result["truth"].is_object()) {
     truth = FurParamsFromJson(runs.front().run.result["truth"], "result.json truth");
   }
+  // Paths traced once, at the truth if known (where the levels that matter
+  // lie), else at the first run's estimate, and replayed at every estimate.
+  ProbeOptions probe = o.probe;
+  if (truth) probe.reference = *truth;
+  else if (!runs.empty()) probe.reference = FurParamsFromJson(runs.front().run.result["params"], "result.json params");
   bool probed = false;
   if (!interrupted && !runs.empty()) {
     std::vector<FurParams<double>> points;
@@ -301,10 +311,10 @@ int RunCompareCommand(const CompareOptions& o, const CLI::App& command) {
       r.trajectory = Thinned(TrajectoryOf(r.run), o.probe_points);
       points.insert(points.end(), r.trajectory.params.begin(), r.trajectory.params.end());
     }
-    std::fprintf(stderr, "compare: probing %zu estimates (%d pixels, 2 x %d paths each)\n", points.size(),
-                 o.probe.pixels, o.probe.spp);
+    std::fprintf(stderr, "compare: probing %zu estimates (%d pixels, 2 x %d paths each, replayed from %s)\n",
+                 points.size(), o.probe.pixels, o.probe.spp, truth ? "the truth" : "LM's estimate");
     try {
-      const std::vector<double> losses = ProbeLosses(o.estimate, points, o.probe);
+      const std::vector<double> losses = ProbeLosses(o.estimate, points, probe);
       size_t next = 0;
       for (SolverRun& r : runs) {
         r.trajectory.loss.assign(losses.begin() + next, losses.begin() + next + r.trajectory.params.size());
@@ -351,8 +361,10 @@ int RunCompareCommand(const CompareOptions& o, const CLI::App& command) {
                 {"spp", o.probe.spp},
                 {"seed", o.probe.seed},
                 {"measured", probed},
+                {"reference", probe.reference ? json(FurParamsToJson(*probe.reference)) : json(nullptr)},
                 {"loss", "pool/all pixels * mean_j (t_j - I1_j)(t_j - I2_j) / (t_j^2 + 0.01) over a fixed "
-                         "uniform pixel sample with two fixed path sets: image_rel_mse without render noise"}};
+                         "uniform pixel sample with two path sets traced once at the reference and replayed at "
+                         "each estimate: image_rel_mse without render noise, one smooth function of the parameters"}};
   j["loss_levels"] = levels;
   j["solvers"] = json::object();
   for (const SolverRun& r : runs) {
@@ -412,10 +424,11 @@ int RunCompareCommand(const CompareOptions& o, const CLI::App& command) {
   }
   body << "<p>The loss in these plots is one <em>probe</em> for both solvers, measured after the runs: "
        << o.probe.pixels << " pixels drawn once, uniformly from those the groom covers, each with two "
-       << "independent sets of " << o.probe.spp << " paths, the same for every estimate; the mean of "
-       << "(t - I1)(t - I2) / (t^2 + 0.01) times the covered fraction of the image estimates image_rel_mse "
-       << "without the noise of the render itself. The solvers' own losses (last plot) use other pixels and "
-       << "samples and are not comparable.</p>\n";
+       << "independent sets of " << o.probe.spp << " paths traced once at " << (truth ? "the truth" : "LM's estimate")
+       << " and replayed at every estimate; the mean of (t - I1)(t - I2) / (t^2 + 0.01) times the covered "
+       << "fraction of the image estimates image_rel_mse without the noise of the render itself, and, the "
+       << "paths being the same, it is one smooth function of the parameters. The solvers' own losses (last "
+       << "plot) use other pixels and samples and are not comparable.</p>\n";
 
   const double left_edge = [&] {
     double first = std::numeric_limits<double>::infinity();
@@ -532,17 +545,14 @@ int RunCompareCommand(const CompareOptions& o, const CLI::App& command) {
   body << HtmlPre(lines);
   body << "<h2>Settings</h2>\n";
   if (!runs.empty()) {
-    const json& settings = runs.front().run.result["settings"];
-    json effects = json(nullptr);
-    if (settings["scene"].is_string()) {
-      try {
-        std::ifstream scene(settings["scene"].get<std::string>());
-        const json scene_json = json::parse(scene);
-        effects = scene_json.value("effects", json::object());
-      } catch (const std::exception&) {
-      }
-    }
-    body << "<p>Effects simulated (the scene's <code>effects</code>):</p>\n" << HtmlPre(effects.dump(2));
+    // What the estimator decided to simulate (the same for both runs: it
+    // depends on the scene and the initial values), with each effect's share
+    // of the estimate's image energy.
+    const json& first = runs.front().run.result;
+    body << "<p>Effects simulated (" << runs.front().name << "/result.json <code>effects</code>"
+         << "; not estimated since no simulated effect shows them: "
+         << XmlEscape(first.value("frozen_by_effects", json::array()).dump()) << "):</p>\n"
+         << HtmlPre(first.value("effects", json(nullptr)).dump(2));
     for (const SolverRun& r : runs) {
       body << "<p>" << kTitles.at(r.name) << " (" << r.name << "/result.json <code>settings</code>):</p>\n"
            << HtmlPre(r.run.result["settings"].dump(2));

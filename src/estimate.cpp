@@ -865,17 +865,29 @@ std::vector<double> ProbeLosses(const EstimateOptions& o, const std::vector<FurP
   size_t all_pixels = 0;
   for (const Image& t : e.targets) all_pixels += t.pixels.size();
   const double covered_fraction = double(e.pool.size()) / double(all_pixels);
+  using Records = std::vector<std::shared_ptr<const PathRecord>>;
+  Records first, second;
+  auto trace_at = [&](const FurParams<double>& p) {
+    first = TracePixels(e, pixels, p, probe.spp, HashSeed(probe.seed, {0x42}));
+    second = TracePixels(e, pixels, p, probe.spp, HashSeed(probe.seed, {0x43}));
+  };
+  if (probe.reference) trace_at(*probe.reference);
   std::vector<double> losses;
+  std::vector<double> terms(pixels.size());
+  tbb::task_arena arena(e.setup.threads);
   for (const FurParams<double>& p : points) {
     if (Interrupted()) throw Interruption("probe interrupted");
-    const auto first = TracePixels(e, pixels, p, probe.spp, HashSeed(probe.seed, {0x42}));
-    const auto second = TracePixels(e, pixels, p, probe.spp, HashSeed(probe.seed, {0x43}));
+    if (!probe.reference) trace_at(p);
+    arena.execute([&] {
+      tbb::parallel_for(size_t(0), pixels.size(), [&](size_t j) {
+        const double t = pixels[j].target;
+        terms[j] = (t - ReplayPath(*first[j], p, e.setup.config)) *
+                   (t - ReplayPath(*second[j], p, e.setup.config)) * RelativeWeight(t);
+      });
+    });
     double sum = 0.0;
     int used = 0;  // pixels with a non-finite value are left out, as in the solvers
-    for (size_t j = 0; j < pixels.size(); ++j) {
-      const double t = pixels[j].target;
-      const double term = (t - ReplayPath(*first[j], p, e.setup.config)) *
-                          (t - ReplayPath(*second[j], p, e.setup.config)) * RelativeWeight(t);
+    for (double term : terms) {
       if (!std::isfinite(term)) continue;
       sum += term;
       ++used;

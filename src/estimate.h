@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -67,16 +68,23 @@ int RunEstimate(const EstimateOptions& options);
 
 // A fixed yardstick for parameters, common to both solvers (whose own losses
 // use different pixels and samples): `pixels` pixels drawn once, uniformly
-// from the covered pool, each with two independent sets of `spp` paths whose
-// seeds are the same for every point (common random numbers, so differences
-// between points are not noise). The loss is
+// from the covered pool, each with two independent sets of `spp` paths. The
+// loss is
 //   pool/all pixels * mean_j (t_j - I1_j)(t_j - I2_j) / (t_j^2 + 0.01),
 // an unbiased estimate of image_rel_mse without the evaluation render's own
 // noise (the product of independent errors has the squared error's mean).
+// With a `reference`, both path sets are traced once there and replayed at
+// every point: the loss is then one smooth function of the parameters (its
+// noise a fixed realisation, so that points compare without noise between
+// them), unbiased at the reference and noisier far from it, where the
+// replay's importance weights spread. Without one, each point gets fresh
+// paths (same seeds), unbiased everywhere but noisy from point to point: the
+// paths part ways with the parameters, so common seeds correlate them little.
 struct ProbeOptions {
-  int pixels = 256;
-  int spp = 32;
+  int pixels = 512;
+  int spp = 64;
   uint64_t seed = 0x9be;
+  std::optional<FurParams<double>> reference;
 };
 
 // The probe loss of each of `points` on the experiment `options` describes

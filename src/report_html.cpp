@@ -166,9 +166,15 @@ EstimateRun LoadEstimateRun(const std::string& folder) {
   return run;
 }
 
+std::vector<std::string> NotEstimated(const nlohmann::json& result) {
+  std::vector<std::string> names = result["settings"].value("fixed", std::vector<std::string>{});
+  for (const std::string& n : result.value("frozen_by_effects", std::vector<std::string>{})) names.push_back(n);
+  return names;
+}
+
 double ParamRmsError(const nlohmann::json& result) {
   if (!result.contains("truth") || !result["truth"].is_object()) return -1.0;
-  const std::vector<std::string> fixed = result["settings"].value("fixed", std::vector<std::string>{});
+  const std::vector<std::string> fixed = NotEstimated(result);
   double sum = 0.0;
   int n = 0;
   for (int i = 0; i < kNumFurParams; ++i) {

@@ -65,6 +65,10 @@ struct EstimateRun {
 // Throws std::runtime_error naming the file if either is missing or malformed.
 EstimateRun LoadEstimateRun(const std::string& folder);
 
+// The parameters a run did not estimate: --fix and those no simulated effect
+// shows (result.json "settings.fixed" and "frozen_by_effects").
+std::vector<std::string> NotEstimated(const nlohmann::json& result);
+
 // Free parameters' errors against the truth, as fractions of their bound
 // ranges: the root mean square, or -1 without a truth.
 double ParamRmsError(const nlohmann::json& result);

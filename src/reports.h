@@ -19,7 +19,8 @@ struct CompareOptions {
   EstimateOptions estimate;  // both runs' settings; solver, out_dir and time_budget are set per run
   std::string out_dir = "out/compare";
   double time_budget = 600.0;  // Adam runs this long; LM stops by its own rule, at the latest then
-  ProbeOptions probe;
+  ProbeOptions probe;  // its reference: the truth if known, else LM's estimate
+  bool report_only = false;  // reuse <out>/lm and <out>/adam
   int probe_points = 100;  // a long history is thinned to about this many probed estimates
 };
 
@@ -43,7 +44,7 @@ struct SweepOptions {
   std::vector<int> batch, spp, deriv_spp;
   // The final image error of each run; larger than compare's probe since it
   // measures one estimate per run.
-  ProbeOptions probe = {512, 64};
+  ProbeOptions probe = {1024, 128};  // traced at the truth if known
 };
 
 CLI::App* AddSweepCommand(CLI::App& app, SweepOptions* options);

@@ -238,7 +238,8 @@ void WriteSweepOutputs(const SweepOptions& o, const std::vector<SweepPoint>& poi
                        : (finished ? "" : "<strong>In progress</strong>. "))
        << "Image error: the loss of <code>hairceres compare</code>'s probe at the final estimate ("
        << o.probe.pixels << " pixels drawn once, two fixed sets of " << o.probe.spp
-       << " paths each: image_rel_mse without render noise). Parameter error: "
+       << " paths each, traced at the truth when it is known and replayed at every run's estimate: "
+       << "image_rel_mse without render noise). Parameter error: "
        << "the RMS over the free parameters of |estimate - truth| / bound range. The Pareto front (dashed) joins "
        << "the runs that no other run beats in both time and error; the paper's Adam (16 pixels, 8192/128 "
        << "samples) is the large orange dot.</p>\n<div class=\"plots\">\n"
@@ -268,7 +269,8 @@ void WriteSweepOutputs(const SweepOptions& o, const std::vector<SweepPoint>& poi
   if (any_done) {
     body << "<h2>Settings</h2>\n<p>Of the first run (" << any_done->id << "/result.json <code>settings</code>; "
          << "the grid changes the solver's pixels and samples):</p>\n"
-         << HtmlPre(any_done->result["settings"].dump(2));
+         << HtmlPre(any_done->result["settings"].dump(2)) << "<p>Effects simulated (its <code>effects</code>):</p>\n"
+         << HtmlPre(any_done->result.value("effects", json(nullptr)).dump(2));
   }
   body << "<p>Numbers: <a href=\"sweep.json\">sweep.json</a>.</p>\n";
   WriteFileAtomically((out / "sweep.json").string(), j.dump(2) + "\n");
@@ -370,7 +372,11 @@ int RunSweepCommand(const SweepOptions& o, const CLI::App& command) {
     const double rms = ParamRmsError(pt.result);
     pt.param_error = rms >= 0.0 ? rms : NAN;
     try {
-      pt.probe_loss = ProbeLosses(o.estimate, {FurParamsFromJson(pt.result["params"], pt.id)}, o.probe).front();
+      // Replayed from paths traced at the truth, when known, so that the
+      // runs' errors differ by their estimates alone.
+      ProbeOptions probe = o.probe;
+      if (pt.result["truth"].is_object()) probe.reference = FurParamsFromJson(pt.result["truth"], "truth");
+      pt.probe_loss = ProbeLosses(o.estimate, {FurParamsFromJson(pt.result["params"], pt.id)}, probe).front();
     } catch (const Interruption&) {
       interrupted = true;
     }

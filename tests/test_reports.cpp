@@ -230,7 +230,7 @@ TEST_F(CompareReport, CompareJsonFollowsItsSchemaAndThePageIsSelfContained) {
   // The image grid with its error maps and colour bar, the table, the commands.
   for (const char* part : {"lm/estimate.png", "adam/estimate.png", "error_initial.png", "error_lm.png",
                            "error_adam.png", "linearGradient", "sigma_c_a", "hairceres --solver adam",
-                           "max_depth"}) {
+                           "Effects simulated", "no simulated effect shows them"}) {
     EXPECT_NE(html.find(part), std::string::npos) << part;
   }
 }
