@@ -337,15 +337,17 @@ int RunCompareCommand(const CompareOptions& o, const CLI::App& command) {
     lm_time = TimeToLoss(lm->trajectory, *adam_final_loss);
     if (adam_time && lm_time && *lm_time > 0.0) speedup = *adam_time / *lm_time;
   }
-  // Loss levels: 1-2-5 fractions of the initial loss, down to the lowest reached.
+  // Loss levels: 1-2-5 fractions of the initial loss, down to the lowest
+  // reached but not below a hundredth (the probe's noise is a few 0.001 on
+  // the default experiment, and near the truth its loss may even dip below 0).
   std::vector<double> levels;
   if (probed) {
+    const double init_loss = runs.front().trajectory.loss.front();
     double lowest = std::numeric_limits<double>::infinity();
     for (const SolverRun& r : runs) {
       for (double l : r.trajectory.loss) lowest = std::min(lowest, l);
     }
-    const double init_loss = runs.front().trajectory.loss.front();
-    for (int e = 0; e < 12 && init_loss > 0.0; ++e) {
+    for (int e = 0; e < 2 && init_loss > 0.0; ++e) {
       for (double m : {0.5, 0.2, 0.1}) {
         const double level = init_loss * m * std::pow(10.0, -e);
         if (level >= lowest) levels.push_back(level);
