@@ -10,13 +10,14 @@
 # simulation and table build: CMzIntegratesToOne..., BuildDoesNotDependOn...,
 # MedullaCache.*; fibre intersection: the other FiberScene tests; the
 # estimators end to end and Ctrl-C: Interrupt.*, FurProblem.*,
-# RenderViewImage.*).
+# RenderViewImage.*, BadInput.*; the compare and sweep reports, whose runs take
+# 30 to over 120 s each under ASan: their page checks run in HtmlChecker.*).
 # A sanitizer finds a memory error on the first pass through a path, not on
 # the thousandth sample.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # gtest filter syntax: the long tests, left out without --full.
-long_tests='FiberScene.ThinBentFiberHasExactSilhouette:MedullaProfiles.CNAndLbarMatchFreshAnalogSimulation:MedullaProfiles.CMzMatchesFreshAnalogSimulation:MedullaProfiles.AreNonNegativeAtNodes:MedullaProfiles.JetDerivativesMatchCentralDifferences:MedullaProfiles.SymmetryInPsiAndZe:MedullaProfiles.ProfilesIntegrateToTheirScatteredFraction:MedullaProfiles.CMzFollowsTheForwardPeakAtHighAnisotropy:MedullaSampling.SamplePhiFollowsPdfPhi:EstimateStart.*:EstimateTest.*:Interrupt.RenderKeepsFinishedViewsAndLeavesNoPartialFile'
+long_tests='FiberScene.ThinBentFiberHasExactSilhouette:MedullaProfiles.CNAndLbarMatchFreshAnalogSimulation:MedullaProfiles.CMzMatchesFreshAnalogSimulation:MedullaProfiles.AreNonNegativeAtNodes:MedullaProfiles.JetDerivativesMatchCentralDifferences:MedullaProfiles.SymmetryInPsiAndZe:MedullaProfiles.ProfilesIntegrateToTheirScatteredFraction:MedullaProfiles.CMzFollowsTheForwardPeakAtHighAnisotropy:MedullaSampling.SamplePhiFollowsPdfPhi:EstimateStart.*:EstimateTest.*:Interrupt.RenderKeepsFinishedViewsAndLeavesNoPartialFile:CompareReport.*:SweepReport.*:ReportInterrupt.*'
 filter="-$long_tests"
 if [ "${1:-}" = --full ]; then
   filter='*'
