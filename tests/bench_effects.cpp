@@ -1,6 +1,7 @@
 // What simulating only the effects a scene calls for saves (render/effects.h):
 // the default scene's groom with and without medulla (goal: >= 1.5x faster
-// without), and the "auto" depth against a fixed deep depth, with the image
+// without), as a whole-image render and as the estimator's work per LM
+// iteration, and the "auto" depth against a fixed deep depth, with the image
 // difference it costs (relative MSE between the two images, same seed, so
 // that the paths agree up to the shallower depth and only the truncation
 // differs).
@@ -13,6 +14,10 @@
 #include <benchmark/benchmark.h>
 #include <nlohmann/json.hpp>
 
+#include <ceres/ceres.h>
+
+#include "cost/fur_problem.h"
+#include "cost/pixel_residual.h"
 #include "render/render_image.h"
 #include "render/scene_setup.h"
 
@@ -77,6 +82,63 @@ BENCHMARK(BM_RenderDefaultMedulla)
     ->ArgsProduct({{1, 0}, {0, 1}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+
+// What the effects save the estimator, whose work is tracing pixel subsets
+// and replaying them with derivatives: the work of one LM outer iteration as
+// SolveLm does it by default, on 32 covered pixels of the default groom:
+// tracing 128 value and 256 variation paths per pixel at the seed's start,
+// and four evaluations of the subset's residuals and Jacobians (three LM
+// iterations' worth; the evaluations are counted, not left to a solve whose
+// path differs between the two cases), with the medulla (arg 1) and without
+// (arg 0: kappa = 0, four parameters frozen, their Jacobian columns not
+// read). One thread.
+void BM_LmIterationMedulla(benchmark::State& state) {
+  const bool medulla = state.range(0) != 0;
+  FurParams<double> start = SeedInitial();
+  if (!medulla) start[kKappa] = 0.0;
+  KnownParams known;
+  known.values = start;
+  known.known[kKappa] = true;
+  const SceneSetup& s = Setup(medulla ? "medulla" : "no_medulla", {{"max_depth", 4}}, known);
+  if (s.effects.medulla != medulla) state.SkipWithError("medulla not as asked");
+  const PathTracer tracer(*s.fibers, s.scene.views[0], 0, s.scene.background, s.config,
+                          s.render_settings);
+  const std::array<bool, kNumFurParams> shown = ParametersShown(s.effects.lobes, s.effects.medulla);
+  std::vector<int> fixed;
+  for (int i = 0; i < kNumFurParams; ++i) {
+    if (!shown[i]) fixed.push_back(i);
+  }
+  const Camera& cam = s.scene.views[0].camera;
+  RenderCounters counters;
+  uint64_t iteration = 0;
+  for (auto _ : state) {
+    ceres::Problem problem;
+    FurParams<double> y = start;
+    ++iteration;
+    for (int k = 0; k < 32; ++k) {
+      const int x = cam.width / 2 - 16 + k, py = cam.height / 2 - 8 + (k % 4) * 4;
+      PathRecord value_paths;
+      auto variation_paths = std::make_shared<PathRecord>();
+      tracer.TracePixel(x, py, start, 128, 11 + iteration, &value_paths, &counters);
+      tracer.TracePixel(x, py, start, 256, 13 + iteration, variation_paths.get(), &counters);
+      const double value = ReplayPath(value_paths, start, s.config);
+      problem.AddResidualBlock(new PixelResidual(variation_paths, value, 1.0, s.config), nullptr,
+                               y.v.data());
+    }
+    ConfigureFurParameterBlock(&problem, y.v.data(), fixed, 0.05);
+    double cost = 0.0;
+    ceres::CRSMatrix jacobian;
+    for (int evaluation = 0; evaluation < 4; ++evaluation) {
+      y[kAlpha] = start[kAlpha] + 0.01 * evaluation;  // a new point each time
+      problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, &jacobian);
+      benchmark::DoNotOptimize(jacobian.values.data());
+    }
+  }
+  state.counters["paths/s"] =
+      benchmark::Counter(double(counters.paths), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_LmIterationMedulla)->ArgName("medulla")->Arg(1)->Arg(0)
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Rendering the seed truth (every parameter known); the lobes are held on so
 // that only the depth differs.
