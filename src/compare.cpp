@@ -261,12 +261,18 @@ int RunCompareCommand(const CompareOptions& o, const CLI::App& command) {
       break;
     }
     EstimateOptions eo = o.estimate;
+    const bool eval_spp_given = command.get_option("--eval-spp")->count() > 0;
+    if (!eval_spp_given) eo.eval_spp = o.default_eval_spp;
     eo.solver = solver;
     eo.out_dir = (out / solver).string();
     eo.time_budget = o.time_budget;
     eo.render_initial = runs.empty();  // the same render for both: once
     std::vector<std::string> words = {"hairceres", "--solver", solver};
     words.insert(words.end(), passed_on.begin(), passed_on.end());
+    if (!eval_spp_given) {
+      words.push_back("--eval-spp");
+      words.push_back(std::to_string(eo.eval_spp));
+    }
     for (const std::string& w : {std::string("--out"), eo.out_dir, std::string("--time-budget"),
                                  ShortNumber(o.time_budget)}) {
       words.push_back(w);

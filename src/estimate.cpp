@@ -762,16 +762,17 @@ int RunEstimate(const EstimateOptions& o) {
   std::vector<std::string> undetermined;
   // A render with a non-finite pixel is not written; a note names the pixel.
   const auto evaluate = [&](const FurParams<double>& p, const char* stem,
-                            std::optional<double>* rel, EffectEnergy* energy = nullptr) {
+                            std::optional<double>* rel, EffectEnergy* energy = nullptr,
+                            int max_spp = std::numeric_limits<int>::max()) {
     try {
-      rel->emplace(EvaluateAndWrite(e, p, o.eval_spp, out, stem, energy));
+      rel->emplace(EvaluateAndWrite(e, p, std::min(o.eval_spp, max_spp), out, stem, energy));
     } catch (const NonFiniteRender& err) {
       AddNote(&result.notes, std::string(err.what()) + "; not written");
     }
   };
   std::optional<EffectEnergy> estimate_energy;
   if (!result.interrupted) try {
-    if (o.render_initial) evaluate(e.init, "initial", &init_rel_mse);
+    if (o.render_initial) evaluate(e.init, "initial", &init_rel_mse, nullptr, o.initial_spp);
     EffectEnergy energy;
     evaluate(result.params, "estimate", &rel_mse, &energy);
     if (rel_mse) estimate_energy = energy;
@@ -832,7 +833,8 @@ int RunEstimate(const EstimateOptions& o) {
                    {"sampling", o.sampling},       {"batch", o.batch},
                    {"spp", o.spp},                 {"deriv_spp", o.deriv_spp},
                    {"lr", o.lr},                   {"target_spp", o.target_spp},
-                   {"eval_spp", o.eval_spp},       {"time_budget", o.time_budget}};
+                   {"eval_spp", o.eval_spp},
+                   {"initial_spp", std::min(o.eval_spp, o.initial_spp)},       {"time_budget", o.time_budget}};
   for (int i : e.fixed) {
     if (std::binary_search(e.frozen_by_effects.begin(), e.frozen_by_effects.end(), i)) continue;
     j["settings"]["fixed"].push_back(std::string(kFurParamNames[i]));

@@ -51,9 +51,15 @@ struct EstimateOptions {
   double lr = 0.01;           // fraction of each parameter's bound range per unit step
   int adam_steps = 0;         // 0: until the time budget (default 600 s)
 
-  // Target and final evaluation renders.
-  int target_spp = 1024;
-  int eval_spp = 1024;
+  // Target and final evaluation renders. image_rel_mse's noise is about
+  // 13.8 (1/target_spp + 1/eval_spp) on the default experiment (the pixels'
+  // relative variance per path; README, "The noise floor"): 0.0034 at these,
+  // against 0.027 at 1024 each, so that the metric measures the estimate and
+  // not the renders. The initial values' render is only a reference: it
+  // uses at most initial_spp.
+  int target_spp = 8192;
+  int eval_spp = 8192;
+  int initial_spp = 1024;
   // Parts of the final evaluation that the reports skip where a run would
   // repeat them (the initial values' render) or not use them.
   bool render_initial = true;  // initial.exr/png and init_image_rel_mse

@@ -22,6 +22,10 @@ struct CompareOptions {
   ProbeOptions probe;  // its reference: the truth if known, else LM's estimate
   bool report_only = false;  // reuse <out>/lm and <out>/adam
   int probe_points = 100;  // a long history is thinned to about this many probed estimates
+  // Unless --eval-spp is given, the two final renders use 1024 paths (the
+  // probe measures the losses; image_rel_mse then has a noise floor of about
+  // 0.015 on the default experiment, against 0.0034 at the estimator's 8192).
+  int default_eval_spp = 1024;
 };
 
 // Adds the `compare` subcommand (the estimator's options, less --solver).
