@@ -24,6 +24,7 @@
 #include "commands.h"
 #include "interrupt.h"
 #include "cost/fur_problem.h"
+#include "cost/jacobian_noise.h"
 #include "cost/medulla_range.h"
 #include "cost/parameter_block.h"
 #include "cost/pixel_residual.h"
@@ -546,8 +547,10 @@ SolveResult SolveAdam(const EstimateOptions& o, const Experiment& e) {
 }
 
 // Standard deviations from ceres::Covariance at the solution, on a fresh
-// subset; null for fixed parameters and for those the images cannot
-// determine (their direction lies in the near-null space of J).
+// subset, widened by the factor by which the noise of its Jacobians
+// overstates their information (cost/jacobian_noise.h); null for fixed
+// parameters and for those the images cannot determine (their direction lies
+// in the near-null space of J, or of J^T J without its noise).
 std::array<std::optional<double>, kNumFurParams> Uncertainty(const EstimateOptions& o,
                                                              const Experiment& e,
                                                              const FurParams<double>& p,
@@ -632,13 +635,32 @@ std::array<std::optional<double>, kNumFurParams> Uncertainty(const EstimateOptio
   double rss = 0.0;
   for (double r : residuals) rss += r * r;
   const double sigma2 = rss / dof;
+  // The Jacobians' noise, from each pixel's paths replayed one by one.
+  std::vector<PixelInformation> per_pixel(pixels.size());
+  {
+    FurParams<Jet10> pj;
+    for (int i = 0; i < kNumFurParams; ++i) pj[i] = Jet10(p[i], i);
+    const BcsdfParams<Jet10> prepared = PrepareBcsdfParams(pj, e.setup.config);
+    tbb::task_arena arena(e.setup.threads);
+    arena.execute([&] {
+      tbb::parallel_for(size_t(0), pixels.size(), [&](size_t j) {
+        std::vector<Jet10> path_values;
+        ReplayPath(*records[j], prepared, nullptr, &path_values);
+        per_pixel[j].AddPixel(path_values, RelativeWeight(pixels[j].level) / double(pixels.size()));
+      });
+    });
+  }
+  PixelInformation information;
+  for (const PixelInformation& one : per_pixel) information.Add(one);
+  const std::array<std::optional<double>, kNumFurParams> widen =
+      JacobianNoiseFactors(information, e.fixed);
   for (int i : free) {
     const double var = c[i * kNumFurParams + i] * sigma2;
-    if (weak[i] || !(var >= 0.0) || !std::isfinite(var)) {
+    if (weak[i] || !(var >= 0.0) || !std::isfinite(var) || !widen[i]) {
       undetermined->push_back(std::string(kFurParamNames[i]));
       continue;
     }
-    sd[i] = std::sqrt(var);
+    sd[i] = std::sqrt(var) * *widen[i];
   }
   return sd;
 }
@@ -780,7 +802,9 @@ int RunEstimate(const EstimateOptions& o) {
     if (!undetermined.empty()) {
       std::string names;
       for (const std::string& n : undetermined) names += (names.empty() ? "" : ", ") + n;
-      std::fprintf(stderr, "warning: the images cannot determine %s (uncertainty null)\n",
+      std::fprintf(stderr,
+                   "warning: the images cannot determine %s (uncertainty null: J is near-singular "
+                   "along them, or their sampling noise outweighs their signal there)\n",
                    names.c_str());
     }
   } catch (const Interruption&) {

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "cost/fur_problem.h"
+#include "cost/jacobian_noise.h"
 #include "cost/medulla_range.h"
 #include "cost/pixel_residual.h"
 #include "cost/pixel_sampling.h"
@@ -295,6 +296,72 @@ TEST(MedullaRange, FollowsBoundsAndFixedParameters) {
     const double sin_i = std::sin(rng.Uniform(-1.57, 1.57));
     const double cos_t = std::sqrt(1.0 - sin_i * sin_i / (q.eta() * q.eta()));
     EXPECT_LE(q.sigma_m_s() / cos_t * q.kappa(), fixed.s_cn_max * (1.0 + 1e-12));
+  }
+}
+
+// The paths' spread estimates the noise of a pixel's mean Jacobian without
+// bias, and JacobianNoiseFactors widens each standard deviation by what that
+// noise added to J^T J. Synthetic pixels: each path's derivative (in units of
+// each parameter's range) is the pixel's signal, N(0, 1) per parameter but 0
+// for g, plus noise N(0, 4^2), so that the mean of 32 paths carries noise of
+// variance 0.5 against a signal of 1.
+TEST(JacobianNoise, PathSpreadEstimatesTheNoiseAndWidensTheUncertainty) {
+  using Jet10 = ceres::Jet<double, kNumFurParams>;
+  TestRng rng(11);
+  const auto gaussian = [&] {  // Box-Muller
+    return std::sqrt(-2.0 * std::log(1.0 - rng.Uniform())) * std::cos(2.0 * kPi * rng.Uniform());
+  };
+  const int pixels = 400, paths = 32;
+  const double noise_sd = 4.0;
+  PixelInformation information;
+  FurMatrix signal = FurMatrix::Zero();  // in range units
+  for (int j = 0; j < pixels; ++j) {
+    Eigen::Matrix<double, kNumFurParams, 1> g;
+    for (int i = 0; i < kNumFurParams; ++i) g(i) = i == kG ? 0.0 : gaussian();
+    signal += g * g.transpose();
+    std::vector<Jet10> path_values(paths);
+    for (Jet10& v : path_values) {
+      v.a = 1.0;
+      for (int i = 0; i < kNumFurParams; ++i) {
+        v.v[i] = (g(i) + noise_sd * gaussian()) / kFurParamBounds[i].range();
+      }
+    }
+    information.AddPixel(path_values, 1.0);
+  }
+  EXPECT_EQ(information.pixels, pixels);
+  // The noise's diagonal, in range units: pixels * 16 / 32 = 200, with a
+  // relative standard error of sqrt(2 / 31 / 400) = 1.3% (4 of them: 5%).
+  const double expected_noise = pixels * noise_sd * noise_sd / paths;
+  for (int i = 0; i < kNumFurParams; ++i) {
+    const double r2 = kFurParamBounds[i].range() * kFurParamBounds[i].range();
+    EXPECT_NEAR(information.noise(i, i) * r2, expected_noise, 0.05 * expected_noise)
+        << kFurParamNames[i];
+  }
+  // Without --fix: g, which has no signal, is determined by noise alone.
+  const std::vector<int> fixed = {kBetaN};
+  const auto factors = JacobianNoiseFactors(information, fixed);
+  EXPECT_FALSE(factors[kBetaN].has_value());  // fixed
+  EXPECT_TRUE(!factors[kG].has_value() || *factors[kG] > 5.0);
+  // The others: sqrt of [signal^-1]_ii / [(signal + noise)^-1]_ii on the free
+  // parameters but g, about sqrt(1.5). The noise estimate's 1.3% and the
+  // signal-noise cross terms' sqrt(0.5 / 400) = 3.5% of J^T J put it within
+  // 4%, 8% allowed.
+  std::vector<int> kept;
+  for (int i = 0; i < kNumFurParams; ++i) {
+    if (i != kBetaN && i != kG) kept.push_back(i);
+  }
+  Eigen::MatrixXd s(kept.size(), kept.size());
+  for (size_t a = 0; a < kept.size(); ++a) {
+    for (size_t b = 0; b < kept.size(); ++b) s(a, b) = signal(kept[a], kept[b]);
+  }
+  const Eigen::MatrixXd noisy = s + expected_noise * Eigen::MatrixXd::Identity(s.rows(), s.cols());
+  const Eigen::MatrixXd s_inverse = s.inverse(), noisy_inverse = noisy.inverse();
+  for (size_t a = 0; a < kept.size(); ++a) {
+    const int i = kept[a];
+    ASSERT_TRUE(factors[i].has_value()) << kFurParamNames[i];
+    const double expected = std::sqrt(s_inverse(a, a) / noisy_inverse(a, a));
+    EXPECT_GT(expected, 1.15);
+    EXPECT_NEAR(*factors[i], expected, 0.08 * expected) << kFurParamNames[i];
   }
 }
 

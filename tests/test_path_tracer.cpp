@@ -117,6 +117,13 @@ TEST(PathTracer, ReplayEqualsFreshRender) {
         return pj;
       }(), scene.config);
       EXPECT_NEAR(jet.a, replay, 1e-12 * std::abs(replay));
+      // Path by path: one contribution per path, averaging to the estimate.
+      std::vector<double> path_values;
+      ReplayPath(record, PrepareBcsdfParams(p, scene.config), nullptr, &path_values);
+      ASSERT_EQ(int(path_values.size()), record.num_paths);
+      double sum = 0.0;
+      for (double v : path_values) sum += v;
+      EXPECT_NEAR(sum / record.num_paths, replay, 1e-12 * std::abs(replay));
       if (replay > 0.0) ++nonzero;
     }
   }

@@ -198,10 +198,13 @@ class EnergyTally {
 
 // The pixel's estimate at prepared parameters: double for radiance, a Jet for
 // the radiance and its derivatives in one pass (forward mode along each path).
-// With `energy`, the record's EffectEnergy is added to it.
+// With `energy`, the record's EffectEnergy is added to it. With `path_values`,
+// each path's own contribution (not divided by the number of paths) is
+// appended to it, in order: their spread is the estimate's own variance.
 template <typename T>
 T ReplayPath(const PathRecord& record, const BcsdfParams<T>& params,
-             EffectEnergy* energy = nullptr) {
+             EffectEnergy* energy = nullptr, std::vector<T>* path_values = nullptr) {
+  T path_start(0.0);  // the estimate when the current path began
   T estimate(0.0);
   T throughput(1.0);
   std::optional<EnergyTally> tally;
@@ -241,6 +244,10 @@ T ReplayPath(const PathRecord& record, const BcsdfParams<T>& params,
         break;
       case PathOp::kPathEnd:
         if (tally) tally->StartPath();
+        if (path_values) {
+          path_values->push_back(estimate - path_start);
+          path_start = estimate;
+        }
         throughput = T(1.0);
         break;
     }
@@ -250,8 +257,8 @@ T ReplayPath(const PathRecord& record, const BcsdfParams<T>& params,
 
 template <typename T>
 T ReplayPath(const PathRecord& record, const FurParams<T>& p, const BcsdfConfig& config,
-             EffectEnergy* energy = nullptr) {
-  return ReplayPath(record, PrepareBcsdfParams(p, config), energy);
+             EffectEnergy* energy = nullptr, std::vector<T>* path_values = nullptr) {
+  return ReplayPath(record, PrepareBcsdfParams(p, config), energy, path_values);
 }
 
 }  // namespace hairceres
