@@ -740,6 +740,9 @@ void AddEstimateOptions(CLI::App& app, EstimateOptions* o) {
       ->check(CLI::Range(1, 1 << 24));
   app.add_option("--eval-spp", o->eval_spp, "Paths per pixel of the final evaluation render")
       ->check(CLI::Range(1, 1 << 24));
+  app.add_option("--initial-spp", o->initial_spp,
+                 "Paths per pixel of the initial values' render, at most --eval-spp")
+      ->check(CLI::Range(1, 1 << 24));
 }
 
 int RunEstimate(const EstimateOptions& o) {

@@ -114,14 +114,14 @@ TEST_F(Interrupt, AdamSavesTheBestEstimateSoFar) {
 TEST_F(Interrupt, DuringTheFinalEvaluationTheEstimateIsKept) {
   const testing::CommandResult r =
       InterruptAt({"--scene", LargerScene(), "--truth", truth_, "--out", Out("est").string(), "--lm-outer",
-                   "2", "--lm-pixels", "16", "--lm-spp", "4", "--target-spp", "4", "--eval-spp", "65536"},
+                   "2", "--lm-pixels", "16", "--lm-spp", "4", "--target-spp", "4", "--eval-spp", "65536", "--initial-spp", "4"},
                   "estimate a (65536 spp):   0%");
   EXPECT_EQ(r.status, kInterrupted) << r.err;
   const json result = ExpectInterruptedResult(Out("est"));
   EXPECT_EQ(result["iterations"].get<int>(), 2);
   EXPECT_TRUE(result["image_rel_mse"].is_null());
   // Interrupted while rendering the estimate's image (the initial values'
-  // comes first, with at most 1024 paths): that image is not written.
+  // comes first, here with 4 paths): that image is not written.
   EXPECT_TRUE(fs::exists(Out("est") / "initial.exr"));
   EXPECT_FALSE(fs::exists(Out("est") / "estimate.exr"));
   EXPECT_TRUE(fs::exists(Out("est") / "target.exr"));
