@@ -255,13 +255,13 @@ int RunCompareCommand(const CompareOptions& o, const CLI::App& command) {
   // survives it, so an interrupted run ends the comparison.
   std::vector<SolverRun> runs;
   bool interrupted = false;
+  const bool eval_spp_given = command.get_option("--eval-spp")->count() > 0;
   for (const char* solver : kSolvers) {
     if (interrupted || Interrupted()) {
       interrupted = true;
       break;
     }
     EstimateOptions eo = o.estimate;
-    const bool eval_spp_given = command.get_option("--eval-spp")->count() > 0;
     if (!eval_spp_given) eo.eval_spp = o.default_eval_spp;
     eo.solver = solver;
     eo.out_dir = (out / solver).string();

@@ -15,7 +15,6 @@
 #include <CLI/CLI.hpp>
 #include <ceres/ceres.h>
 #include <ceres/covariance.h>
-#include <Eigen/Eigenvalues>
 #include <glog/logging.h>
 #include <nlohmann/json.hpp>
 #include <tbb/parallel_for.h>
@@ -582,39 +581,17 @@ std::array<std::optional<double>, kNumFurParams> Uncertainty(const EstimateOptio
   ConfigureFurParameterBlock(&problem, y.v.data(), e.fixed);
   if (int(e.fixed.size()) == kNumFurParams) return sd;
 
-  // J in units of each parameter's range, for the null-space test.
+  // With the Jacobian: ceres::Covariance does not survive a non-finite one.
   double cost = 0.0;
-  ceres::CRSMatrix crs;
   std::vector<double> residuals;
-  ceres::Problem::EvaluateOptions eval;
-  if (!problem.Evaluate(eval, &cost, &residuals, nullptr, &crs)) {
+  ceres::CRSMatrix jacobian;
+  if (!problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, &residuals, nullptr, &jacobian)) {
     report_non_finite();
     return sd;
   }
   std::vector<int> free;
   for (int i = 0; i < kNumFurParams; ++i) {
     if (!std::binary_search(e.fixed.begin(), e.fixed.end(), i)) free.push_back(i);
-  }
-  // With a SubsetManifold the Jacobian's columns are the tangent space: the
-  // free parameters, in order.
-  const bool tangent = crs.num_cols == int(free.size());
-  CHECK(tangent || crs.num_cols == kNumFurParams) << crs.num_cols;
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, kNumFurParams);
-  for (int r = 0; r < crs.num_rows; ++r) {
-    for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) {
-      J(r, tangent ? free[crs.cols[k]] : crs.cols[k]) = crs.values[k];
-    }
-  }
-  Eigen::MatrixXd Js(J.rows(), int(free.size()));
-  for (int c = 0; c < int(free.size()); ++c) Js.col(c) = J.col(free[c]) * kFurParamBounds[free[c]].range();
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Js.transpose() * Js);
-  const double max_eig = std::max(eig.eigenvalues().maxCoeff(), 1e-300);
-  std::vector<bool> weak(kNumFurParams, false);
-  for (int k = 0; k < eig.eigenvalues().size(); ++k) {
-    if (eig.eigenvalues()(k) > 1e-10 * max_eig) continue;
-    for (int c = 0; c < int(free.size()); ++c) {
-      if (std::pow(eig.eigenvectors()(c, k), 2) > 0.25) weak[free[c]] = true;
-    }
   }
 
   ceres::Covariance::Options cov_options;
@@ -635,7 +612,10 @@ std::array<std::optional<double>, kNumFurParams> Uncertainty(const EstimateOptio
   double rss = 0.0;
   for (double r : residuals) rss += r * r;
   const double sigma2 = rss / dof;
-  // The Jacobians' noise, from each pixel's paths replayed one by one.
+  // The Jacobians and their noise, from each pixel's paths replayed one by
+  // one: JacobianNoiseFactors leaves out the near-null space of J^T J (where
+  // the images cannot determine a parameter) and that of J^T J without its
+  // noise.
   std::vector<PixelInformation> per_pixel(pixels.size());
   {
     FurParams<Jet10> pj;
@@ -656,7 +636,7 @@ std::array<std::optional<double>, kNumFurParams> Uncertainty(const EstimateOptio
       JacobianNoiseFactors(information, e.fixed);
   for (int i : free) {
     const double var = c[i * kNumFurParams + i] * sigma2;
-    if (weak[i] || !(var >= 0.0) || !std::isfinite(var) || !widen[i]) {
+    if (!(var >= 0.0) || !std::isfinite(var) || !widen[i]) {
       undetermined->push_back(std::string(kFurParamNames[i]));
       continue;
     }
@@ -783,23 +763,23 @@ int RunEstimate(const EstimateOptions& o) {
   // over every pixel of every view.
   const fs::path out(o.out_dir);
   std::optional<double> rel_mse, init_rel_mse;
+  const int initial_spp = std::min(o.eval_spp, o.initial_spp);
   std::array<std::optional<double>, kNumFurParams> sd;
   std::vector<std::string> undetermined;
   // A render with a non-finite pixel is not written; a note names the pixel.
-  const auto evaluate = [&](const FurParams<double>& p, const char* stem,
-                            std::optional<double>* rel, EffectEnergy* energy = nullptr,
-                            int max_spp = std::numeric_limits<int>::max()) {
+  const auto evaluate = [&](const FurParams<double>& p, const char* stem, int spp,
+                            std::optional<double>* rel, EffectEnergy* energy = nullptr) {
     try {
-      rel->emplace(EvaluateAndWrite(e, p, std::min(o.eval_spp, max_spp), out, stem, energy));
+      rel->emplace(EvaluateAndWrite(e, p, spp, out, stem, energy));
     } catch (const NonFiniteRender& err) {
       AddNote(&result.notes, std::string(err.what()) + "; not written");
     }
   };
   std::optional<EffectEnergy> estimate_energy;
   if (!result.interrupted) try {
-    if (o.render_initial) evaluate(e.init, "initial", &init_rel_mse, nullptr, o.initial_spp);
+    if (o.render_initial) evaluate(e.init, "initial", initial_spp, &init_rel_mse);
     EffectEnergy energy;
-    evaluate(result.params, "estimate", &rel_mse, &energy);
+    evaluate(result.params, "estimate", o.eval_spp, &rel_mse, &energy);
     if (rel_mse) estimate_energy = energy;
     if (o.uncertainty) sd = Uncertainty(o, e, result.params, &undetermined, &result.notes);
     if (!undetermined.empty()) {
@@ -860,8 +840,8 @@ int RunEstimate(const EstimateOptions& o) {
                    {"sampling", o.sampling},       {"batch", o.batch},
                    {"spp", o.spp},                 {"deriv_spp", o.deriv_spp},
                    {"lr", o.lr},                   {"target_spp", o.target_spp},
-                   {"eval_spp", o.eval_spp},
-                   {"initial_spp", std::min(o.eval_spp, o.initial_spp)},       {"time_budget", o.time_budget}};
+                   {"eval_spp", o.eval_spp},       {"initial_spp", initial_spp},
+                   {"time_budget", o.time_budget}};
   for (int i : e.fixed) {
     if (std::binary_search(e.frozen_by_effects.begin(), e.frozen_by_effects.end(), i)) continue;
     j["settings"]["fixed"].push_back(std::string(kFurParamNames[i]));

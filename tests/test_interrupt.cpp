@@ -114,7 +114,8 @@ TEST_F(Interrupt, AdamSavesTheBestEstimateSoFar) {
 TEST_F(Interrupt, DuringTheFinalEvaluationTheEstimateIsKept) {
   const testing::CommandResult r =
       InterruptAt({"--scene", LargerScene(), "--truth", truth_, "--out", Out("est").string(), "--lm-outer",
-                   "2", "--lm-pixels", "16", "--lm-spp", "4", "--target-spp", "4", "--eval-spp", "65536", "--initial-spp", "4"},
+                   "2", "--lm-pixels", "16", "--lm-spp", "4", "--target-spp", "4", "--eval-spp", "65536",
+                   "--initial-spp", "4"},
                   "estimate a (65536 spp):   0%");
   EXPECT_EQ(r.status, kInterrupted) << r.err;
   const json result = ExpectInterruptedResult(Out("est"));
