@@ -226,6 +226,7 @@ CLI::App* AddCompareCommand(CLI::App& app, CompareOptions* o) {
       ->check(CLI::Range(1, 1 << 20));
   sub->add_option("--probe-spp", o->probe.spp, "Paths per pixel of each of its two path sets")
       ->check(CLI::Range(1, 1 << 20));
+  sub->add_option("--probe-seed", o->probe.seed, "Seed of the probe's pixels and paths");
   sub->add_option("--probe-points", o->probe_points, "Estimates of a long history that are measured")
       ->check(CLI::Range(2, 100000));
   return sub;
@@ -242,7 +243,7 @@ int RunCompareCommand(const CompareOptions& o, const CLI::App& command) {
 
   const std::vector<std::string> given = GivenArguments(command, {});
   const std::vector<std::string> passed_on =
-      GivenArguments(command, {"--out", "--time-budget", "--probe-pixels", "--probe-spp", "--probe-points",
+      GivenArguments(command, {"--out", "--time-budget", "--probe-pixels", "--probe-spp", "--probe-seed", "--probe-points",
                                "--report-only"});
   std::map<std::string, std::string> commands;
   {
@@ -305,11 +306,6 @@ int RunCompareCommand(const CompareOptions& o, const CLI::App& command) {
   if (!runs.empty() && runs.front().run.result["truth"].is_object()) {
     truth = FurParamsFromJson(runs.front().run.result["truth"], "result.json truth");
   }
-  // Paths traced once, at the truth if known (where the levels that matter
-  // lie), else at the first run's estimate, and replayed at every estimate.
-  ProbeOptions probe = o.probe;
-  if (truth) probe.reference = *truth;
-  else if (!runs.empty()) probe.reference = FurParamsFromJson(runs.front().run.result["params"], "result.json params");
   bool probed = false;
   if (!interrupted && !runs.empty()) {
     std::vector<FurParams<double>> points;
@@ -317,10 +313,10 @@ int RunCompareCommand(const CompareOptions& o, const CLI::App& command) {
       r.trajectory = Thinned(TrajectoryOf(r.run), o.probe_points);
       points.insert(points.end(), r.trajectory.params.begin(), r.trajectory.params.end());
     }
-    std::fprintf(stderr, "compare: probing %zu estimates (%d pixels, 2 x %d paths each, replayed from %s)\n",
-                 points.size(), o.probe.pixels, o.probe.spp, truth ? "the truth" : "LM's estimate");
+    std::fprintf(stderr, "compare: probing %zu estimates (%d pixels, 2 x %d paths each)\n", points.size(),
+                 o.probe.pixels, o.probe.spp);
     try {
-      const std::vector<double> losses = ProbeLosses(o.estimate, points, probe);
+      const std::vector<double> losses = ProbeLosses(o.estimate, points, o.probe);
       size_t next = 0;
       for (SolverRun& r : runs) {
         r.trajectory.loss.assign(losses.begin() + next, losses.begin() + next + r.trajectory.params.size());
@@ -369,10 +365,9 @@ int RunCompareCommand(const CompareOptions& o, const CLI::App& command) {
                 {"spp", o.probe.spp},
                 {"seed", o.probe.seed},
                 {"measured", probed},
-                {"reference", probe.reference ? json(FurParamsToJson(*probe.reference)) : json(nullptr)},
                 {"loss", "pool/all pixels * mean_j (t_j - I1_j)(t_j - I2_j) / (t_j^2 + 0.01) over a fixed "
-                         "uniform pixel sample with two path sets traced once at the reference and replayed at "
-                         "each estimate: image_rel_mse without render noise, one smooth function of the parameters"}};
+                         "uniform pixel sample with two path sets traced at each estimate with the same seeds: "
+                         "image_rel_mse without render noise"}};
   j["loss_levels"] = levels;
   j["solvers"] = json::object();
   for (const SolverRun& r : runs) {
@@ -432,10 +427,10 @@ int RunCompareCommand(const CompareOptions& o, const CLI::App& command) {
   }
   body << "<p>The loss in these plots is one <em>probe</em> for both solvers, measured after the runs: "
        << o.probe.pixels << " pixels drawn once, uniformly from those the groom covers, each with two "
-       << "independent sets of " << o.probe.spp << " paths traced once at " << (truth ? "the truth" : "LM's estimate")
-       << " and replayed at every estimate; the mean of (t - I1)(t - I2) / (t^2 + 0.01) times the covered "
-       << "fraction of the image estimates image_rel_mse without the noise of the render itself, and, the "
-       << "paths being the same, it is one smooth function of the parameters. The solvers' own losses (last "
+       << "independent sets of " << o.probe.spp << " paths traced at every estimate with the same seeds; "
+       << "the mean of (t - I1)(t - I2) / (t^2 + 0.01) times the covered fraction of the image estimates "
+       << "image_rel_mse without the noise of the render itself (its own noise: about 0.0015 on the default "
+       << "experiment with 2048 pixels and 256 paths). The solvers' own losses (last "
        << "plot) use other pixels and samples and are not comparable.</p>\n";
 
   const double left_edge = [&] {

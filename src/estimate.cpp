@@ -527,13 +527,17 @@ SolveResult SolveAdam(const EstimateOptions& o, const Experiment& e) {
       continue;
     }
     const double t = step + 1.0;
+    // A step that decays as 1/(1 + step/lr_decay_steps): Robbins-Monro, so
+    // that the noise of 16-pixel gradients averages out instead of moving
+    // the estimate on (with a constant step it never settled; README).
+    const double lr = o.lr_decay_steps > 0 ? o.lr / (1.0 + step / o.lr_decay_steps) : o.lr;
     for (int i = 0; i < kNumFurParams; ++i) {
       if (std::binary_search(e.fixed.begin(), e.fixed.end(), i)) continue;
       m[i] = kBeta1 * m[i] + (1.0 - kBeta1) * grad[i];
       v[i] = kBeta2 * v[i] + (1.0 - kBeta2) * grad[i] * grad[i];
       const double m_hat = m[i] / (1.0 - std::pow(kBeta1, t));
       const double v_hat = v[i] / (1.0 - std::pow(kBeta2, t));
-      x[i] -= o.lr * kFurParamBounds[i].range() * m_hat / (std::sqrt(v_hat) + kEpsilon);
+      x[i] -= lr * kFurParamBounds[i].range() * m_hat / (std::sqrt(v_hat) + kEpsilon);
     }
     ProjectOntoBounds(x.v.data());
     for (int i : e.fixed) x[i] = e.init[i];
@@ -714,6 +718,9 @@ void AddEstimateOptions(CLI::App& app, EstimateOptions* o) {
       ->check(CLI::Range(1, 1 << 24));
   app.add_option("--lr", o->lr, "Adam: step, as a fraction of each bound range")
       ->check(CLI::PositiveNumber & FiniteNumber());
+  app.add_option("--lr-decay-steps", o->lr_decay_steps,
+                 "Adam: the step decays as lr / (1 + step / this); 0 keeps it constant")
+      ->check(CLI::NonNegativeNumber & FiniteNumber());
   app.add_option("--adam-steps", o->adam_steps, "Adam: steps at most (0: time budget)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--target-spp", o->target_spp, "Paths per pixel of rendered targets")
@@ -839,7 +846,7 @@ int RunEstimate(const EstimateOptions& o) {
                    {"lm_settle_tolerance", o.lm_settle_tolerance},       {"lm_max_outer", o.lm_max_outer},
                    {"sampling", o.sampling},       {"batch", o.batch},
                    {"spp", o.spp},                 {"deriv_spp", o.deriv_spp},
-                   {"lr", o.lr},                   {"target_spp", o.target_spp},
+                   {"lr", o.lr}, {"lr_decay_steps", o.lr_decay_steps},                   {"target_spp", o.target_spp},
                    {"eval_spp", o.eval_spp},       {"initial_spp", initial_spp},
                    {"time_budget", o.time_budget}};
   for (int i : e.fixed) {
@@ -875,18 +882,13 @@ std::vector<double> ProbeLosses(const EstimateOptions& o, const std::vector<FurP
   for (const Image& t : e.targets) all_pixels += t.pixels.size();
   const double covered_fraction = double(e.pool.size()) / double(all_pixels);
   using Records = std::vector<std::shared_ptr<const PathRecord>>;
-  Records first, second;
-  auto trace_at = [&](const FurParams<double>& p) {
-    first = TracePixels(e, pixels, p, probe.spp, HashSeed(probe.seed, {0x42}));
-    second = TracePixels(e, pixels, p, probe.spp, HashSeed(probe.seed, {0x43}));
-  };
-  if (probe.reference) trace_at(*probe.reference);
   std::vector<double> losses;
   std::vector<double> terms(pixels.size());
   tbb::task_arena arena(e.setup.threads);
   for (const FurParams<double>& p : points) {
     if (Interrupted()) throw Interruption("probe interrupted");
-    if (!probe.reference) trace_at(p);
+    const Records first = TracePixels(e, pixels, p, probe.spp, HashSeed(probe.seed, {0x42}));
+    const Records second = TracePixels(e, pixels, p, probe.spp, HashSeed(probe.seed, {0x43}));
     arena.execute([&] {
       tbb::parallel_for(size_t(0), pixels.size(), [&](size_t j) {
         const double t = pixels[j].target;

@@ -49,6 +49,7 @@ struct EstimateOptions {
   int spp = 8192;             // radiance samples per pixel
   int deriv_spp = 128;        // independent derivative samples per pixel
   double lr = 0.01;           // fraction of each parameter's bound range per unit step
+  double lr_decay_steps = 25; // the step decays as lr / (1 + step / this); 0: constant
   int adam_steps = 0;         // 0: until the time budget (default 600 s)
 
   // Target and final evaluation renders. image_rel_mse's noise is about
@@ -79,18 +80,19 @@ int RunEstimate(const EstimateOptions& options);
 //   pool/all pixels * mean_j (t_j - I1_j)(t_j - I2_j) / (t_j^2 + 0.01),
 // an unbiased estimate of image_rel_mse without the evaluation render's own
 // noise (the product of independent errors has the squared error's mean).
-// With a `reference`, both path sets are traced once there and replayed at
-// every point: the loss is then one smooth function of the parameters (its
-// noise a fixed realisation, so that points compare without noise between
-// them), unbiased at the reference and noisier far from it, where the
-// replay's importance weights spread. Without one, each point gets fresh
-// paths (same seeds), unbiased everywhere but noisy from point to point: the
-// paths part ways with the parameters, so common seeds correlate them little.
+// Each point gets its own paths, traced there with the same seeds: unbiased
+// everywhere. Replaying paths traced once at the truth instead, as this
+// probe first did, is smoother from point to point but wrong by several
+// 0.001 already at LM's late iterates and negative at Adam's distant ones,
+// where the importance weights spread (README, "The common loss"). Its
+// noise is about sqrt(2 b^2 s / spp + s^2 / spp^2) / sqrt(pixels) for a
+// relative bias b and a relative variance per path s (13.8 on the default
+// experiment): 0.0015 at 2048 pixels and 256 paths, measured between two
+// probe seeds.
 struct ProbeOptions {
-  int pixels = 512;
-  int spp = 64;
+  int pixels = 2048;
+  int spp = 256;
   uint64_t seed = 0x9be;
-  std::optional<FurParams<double>> reference;
 };
 
 // The probe loss of each of `points` on the experiment `options` describes

@@ -19,9 +19,9 @@ struct CompareOptions {
   EstimateOptions estimate;  // both runs' settings; solver, out_dir and time_budget are set per run
   std::string out_dir = "out/compare";
   double time_budget = 600.0;  // Adam runs this long; LM stops by its own rule, at the latest then
-  ProbeOptions probe;  // its reference: the truth if known, else LM's estimate
+  ProbeOptions probe;
   bool report_only = false;  // reuse <out>/lm and <out>/adam
-  int probe_points = 100;  // a long history is thinned to about this many probed estimates
+  int probe_points = 40;  // a long history is thinned to about this many probed estimates
   // Unless --eval-spp is given, the two final renders use 1024 paths (the
   // probe measures the losses; image_rel_mse then has a noise floor of about
   // 0.015 on the default experiment, against 0.0034 at the estimator's 8192).
@@ -46,9 +46,8 @@ struct SweepOptions {
   // defaults); Adam always includes the paper's 16/8192/128.
   std::vector<int> lm_pixels, lm_spp, lm_deriv_spp;
   std::vector<int> batch, spp, deriv_spp;
-  // The final image error of each run; larger than compare's probe since it
-  // measures one estimate per run.
-  ProbeOptions probe = {1024, 128};  // traced at the truth if known
+  // The final image error of each run: compare's probe at its estimate.
+  ProbeOptions probe;
 };
 
 CLI::App* AddSweepCommand(CLI::App& app, SweepOptions* options);

@@ -238,7 +238,7 @@ void WriteSweepOutputs(const SweepOptions& o, const std::vector<SweepPoint>& poi
                        : (finished ? "" : "<strong>In progress</strong>. "))
        << "Image error: the loss of <code>hairceres compare</code>'s probe at the final estimate ("
        << o.probe.pixels << " pixels drawn once, two fixed sets of " << o.probe.spp
-       << " paths each, traced at the truth when it is known and replayed at every run's estimate: "
+       << " paths each, traced at each run's estimate: "
        << "image_rel_mse without render noise). Parameter error: "
        << "the RMS over the free parameters of |estimate - truth| / bound range. The Pareto front (dashed) joins "
        << "the runs that no other run beats in both time and error; the paper's Adam (16 pixels, 8192/128 "
@@ -374,9 +374,7 @@ int RunSweepCommand(const SweepOptions& o, const CLI::App& command) {
     try {
       // Replayed from paths traced at the truth, when known, so that the
       // runs' errors differ by their estimates alone.
-      ProbeOptions probe = o.probe;
-      if (pt.result["truth"].is_object()) probe.reference = FurParamsFromJson(pt.result["truth"], "truth");
-      pt.probe_loss = ProbeLosses(o.estimate, {FurParamsFromJson(pt.result["params"], pt.id)}, probe).front();
+      pt.probe_loss = ProbeLosses(o.estimate, {FurParamsFromJson(pt.result["params"], pt.id)}, o.probe).front();
     } catch (const Interruption&) {
       interrupted = true;
     }

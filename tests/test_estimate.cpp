@@ -219,14 +219,47 @@ TEST_F(EstimateTest, AdamAndLmBothLowerTheErrorFromTheSameStart) {
   const std::string fix = " --fix " + FixAllBut({kKappa, kSigmaCA});
   const nlohmann::json lm =
       Estimate("lm", init, "--solver lm" + fix + " --lm-outer 4 --lm-pixels 200 --lm-spp 32 --lm-deriv-spp 8");
-  // Adam with the paper's step rule, fewer samples so that it runs in seconds.
+  // Adam with its default step decay, fewer samples so that it runs in
+  // seconds. After 60 steps it had sigma_c_a right (0.42 against 0.41) but
+  // kappa not yet (0.56 against 0.36), an image worse than the start's
+  // (0.092 against 0.088); after 120 steps kappa is at 0.46 and the image at 0.044.
   const nlohmann::json adam =
-      Estimate("adam", init, "--solver adam" + fix + " --adam-steps 60 --batch 16 --spp 256 --deriv-spp 32 --lr 0.02");
+      Estimate("adam", init, "--solver adam" + fix + " --adam-steps 120 --batch 16 --spp 256 --deriv-spp 32 --lr 0.02");
   for (const nlohmann::json* r : {&lm, &adam}) {
     EXPECT_LT((*r)["image_rel_mse"].get<double>(), (*r)["init_image_rel_mse"].get<double>())
         << (*r)["solver"];
   }
   EXPECT_DOUBLE_EQ(lm["init_image_rel_mse"].get<double>(), adam["init_image_rel_mse"].get<double>());
+}
+
+// --lr-decay-steps: step t moves a parameter by at most lr / (1 + t / tau)
+// times its range times Adam's |m_hat| / sqrt(v_hat), which beta1 = 0.9 and
+// beta2 = 0.999 bound by (1 - beta1) / sqrt(1 - beta2) = 3.17 (3.5 allowed
+// for the bias corrections). The constant step breaks that bound, so the
+// check can fail.
+TEST_F(EstimateTest, AdamStepDecaysWithLrDecaySteps) {
+  const FurParams<double> init = TruthExcept({{kKappa, 0.55}, {kSigmaCA, 1.5}});
+  const std::string fix = " --fix " + FixAllBut({kKappa, kSigmaCA});
+  constexpr double kLr = 0.02, kTau = 2.0, kRatioBound = 3.5;
+  // The largest move of a free parameter at a step, over its decayed bound.
+  const auto worst_ratio = [&](const std::string& name, double tau) {
+    std::ostringstream args;
+    args << "--solver adam" << fix << " --adam-steps 41 --batch 16 --spp 64 --deriv-spp 16 --lr " << kLr
+         << " --lr-decay-steps " << tau;
+    Estimate(name, init, args.str());
+    const auto rows = History(dir_ / name / "history.csv");
+    EXPECT_EQ(rows.size(), 41u);
+    double worst = 0.0;
+    for (size_t t = 0; t + 1 < rows.size(); ++t) {
+      for (int i : {kKappa, kSigmaCA}) {
+        const double move = std::abs(rows[t + 1][2 + i] - rows[t][2 + i]) / kFurParamBounds[i].range();
+        worst = std::max(worst, move / (kLr / (1.0 + double(t) / kTau)));
+      }
+    }
+    return worst;
+  };
+  EXPECT_LE(worst_ratio("decayed", kTau), kRatioBound);
+  EXPECT_GT(worst_ratio("constant", 0.0), kRatioBound);
 }
 
 }  // namespace

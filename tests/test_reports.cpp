@@ -161,7 +161,7 @@ class SharedRunTest : public ::testing::Test {
 struct CompareCommand {
   static constexpr const char* kName = "CompareReport";
   static std::string Args(const fs::path& dir) {
-    return "compare " + WriteCommonInputs(dir) + kShortRuns + " --probe-pixels 64 --probe-spp 32 --time-budget 60";
+    return "compare " + WriteCommonInputs(dir) + kShortRuns + " --probe-pixels 256 --probe-spp 64 --time-budget 60";
   }
 };
 using CompareReport = SharedRunTest<CompareCommand>;
