@@ -243,8 +243,8 @@ int RunCompareCommand(const CompareOptions& o, const CLI::App& command) {
 
   const std::vector<std::string> given = GivenArguments(command, {});
   const std::vector<std::string> passed_on =
-      GivenArguments(command, {"--out", "--time-budget", "--probe-pixels", "--probe-spp", "--probe-seed", "--probe-points",
-                               "--report-only"});
+      GivenArguments(command, {"--out", "--time-budget", "--probe-pixels", "--probe-spp", "--probe-seed",
+                               "--probe-points", "--report-only"});
   std::map<std::string, std::string> commands;
   {
     std::vector<std::string> words = {"hairceres", "compare"};

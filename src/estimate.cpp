@@ -846,8 +846,9 @@ int RunEstimate(const EstimateOptions& o) {
                    {"lm_settle_tolerance", o.lm_settle_tolerance},       {"lm_max_outer", o.lm_max_outer},
                    {"sampling", o.sampling},       {"batch", o.batch},
                    {"spp", o.spp},                 {"deriv_spp", o.deriv_spp},
-                   {"lr", o.lr}, {"lr_decay_steps", o.lr_decay_steps},                   {"target_spp", o.target_spp},
-                   {"eval_spp", o.eval_spp},       {"initial_spp", initial_spp},
+                   {"lr", o.lr},                   {"lr_decay_steps", o.lr_decay_steps},
+                   {"target_spp", o.target_spp},   {"eval_spp", o.eval_spp},
+                   {"initial_spp", initial_spp},
                    {"time_budget", o.time_budget}};
   for (int i : e.fixed) {
     if (std::binary_search(e.frozen_by_effects.begin(), e.frozen_by_effects.end(), i)) continue;
