@@ -46,6 +46,8 @@ int main(int argc, char** argv) {
   const CLI::App* compare = hairceres::AddCompareCommand(app, &compare_options);
   hairceres::SweepOptions sweep_options;
   const CLI::App* sweep = hairceres::AddSweepCommand(app, &sweep_options);
+  hairceres::ProbeCommandOptions probe_options;
+  hairceres::AddProbeCommand(app, &probe_options);
 
   try {
     app.parse(argc, argv);
@@ -67,6 +69,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("render")) return hairceres::RunRenderCommand(render_options);
     if (app.got_subcommand("compare")) return hairceres::RunCompareCommand(compare_options, *compare);
     if (app.got_subcommand("sweep")) return hairceres::RunSweepCommand(sweep_options, *sweep);
+    if (app.got_subcommand("probe")) return hairceres::RunProbeCommand(probe_options);
     return hairceres::RunEstimate(estimate_options);
   } catch (const hairceres::Interruption& e) {
     std::cerr << "hairceres: " << e.what() << "; nothing written\n";

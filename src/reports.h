@@ -53,4 +53,18 @@ struct SweepOptions {
 CLI::App* AddSweepCommand(CLI::App& app, SweepOptions* options);
 int RunSweepCommand(const SweepOptions& options, const CLI::App& command);
 
+// `hairceres probe`: the common loss at parameter files, and with --segment
+// at evenly spaced points between two of them (a barrier between two
+// estimates means two basins). Writes a JSON file and prints a table.
+struct ProbeCommandOptions {
+  EstimateOptions estimate;  // the experiment: scene, target, truth, start (effects), threads
+  std::vector<std::string> params_paths;
+  int segment = 0;
+  std::string out_path = "probe.json";
+  ProbeOptions probe;
+};
+
+CLI::App* AddProbeCommand(CLI::App& app, ProbeCommandOptions* options);
+int RunProbeCommand(const ProbeCommandOptions& options);
+
 }  // namespace hairceres

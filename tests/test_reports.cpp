@@ -386,5 +386,68 @@ TEST_F(ReportInterrupt, SweepKeepsTheFinishedRunsAndWritesWhatItHas) {
   ExpectNoTemporaryFiles(dir_ / "sweep");
 }
 
+// `hairceres probe`: the common loss at given parameter files and along the
+// segment between two, on the tiny scene.
+class ProbeCommand : public testing::CliTest {
+ protected:
+  // The experiment's options of the report tests (probe has no --eval-spp).
+  std::string ExperimentArgs() {
+    std::string args = WriteCommonInputs(dir_);
+    args.erase(args.find(" --eval-spp"));
+    return args;
+  }
+  const std::string kSmallProbe = " --probe-pixels 128 --probe-spp 64";
+};
+
+TEST_F(ProbeCommand, MeasuresFilesAndTheSegmentBetweenThemReproducibly) {
+  const std::string args = ExperimentArgs() + kSmallProbe;
+  const std::string truth = (dir_ / "truth.json").string(), init = (dir_ / "init.json").string();
+  const testing::CommandResult r =
+      Run("probe " + args + " --params " + truth + " " + init + " --segment 3 -o " + (dir_ / "seg.json").string());
+  ASSERT_EQ(r.status, 0) << r.err;
+  const json j = json::parse(ReadText(dir_ / "seg.json"));
+  EXPECT_EQ(j["probe"]["pixels"], 128);
+  EXPECT_EQ(j["probe"]["spp"], 64);
+  const json& points = j["points"];
+  ASSERT_EQ(points.size(), 5u);
+  EXPECT_EQ(points[0]["label"], truth);
+  EXPECT_EQ(points[0]["segment_t"], 0.0);
+  EXPECT_EQ(points[1]["segment_t"], 1.0);
+  const FurParams<double> a = SeedTruth(), b = LoadFurParams(init);
+  for (int k = 2; k < 5; ++k) {
+    const double t = points[k]["segment_t"].get<double>();
+    EXPECT_DOUBLE_EQ(t, (k - 1) / 4.0);
+    ExpectParamsObject(points[k]["params"], "segment point");
+    for (int i = 0; i < kNumFurParams; ++i) {
+      EXPECT_NEAR(points[k]["params"][std::string(kFurParamNames[i])].get<double>(), a[i] + t * (b[i] - a[i]),
+                  1e-12);
+    }
+  }
+  for (const json& p : points) ASSERT_TRUE(p["loss"].is_number()) << p.dump();
+  // The truth fits its own target better than the start (eta, kappa and
+  // sigma_c_a off), by far more than the probe's noise here.
+  EXPECT_LT(points[0]["loss"].get<double>(), 0.5 * points[1]["loss"].get<double>());
+  // The same pixels and seeds at every point: a file's loss does not depend on
+  // what else is measured, nor on the order.
+  const testing::CommandResult again =
+      Run("probe " + args + " --params " + init + " " + truth + " -o " + (dir_ / "two.json").string());
+  ASSERT_EQ(again.status, 0) << again.err;
+  const json two = json::parse(ReadText(dir_ / "two.json"));
+  ASSERT_EQ(two["points"].size(), 2u);
+  EXPECT_EQ(two["points"][0]["loss"], points[1]["loss"]);
+  EXPECT_EQ(two["points"][1]["loss"], points[0]["loss"]);
+  EXPECT_TRUE(two["points"][0]["segment_t"].is_null());
+}
+
+TEST_F(ProbeCommand, ASegmentNeedsTwoFilesAndNothingIsWritten) {
+  const std::string out = (dir_ / "p.json").string();
+  const testing::CommandResult r =
+      Run("probe " + ExperimentArgs() + " --params " + (dir_ / "truth.json").string() + " --segment 2 -o " + out);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--segment needs exactly two --params files (1 given)"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+}
+
 }  // namespace
 }  // namespace hairceres
