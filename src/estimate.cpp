@@ -438,7 +438,9 @@ SolveResult SolveLm(const EstimateOptions& o, const Experiment& e) {
     result.history.push_back({SecondsSince(start), loss, x});
     PrintProgress("lm", k, loss, SecondsSince(start));
     VLOG(1) << "trace " << trace_seconds << " s, solve " << summary.total_time_in_seconds
-            << " s, " << summary.iterations.size() - 1 << " LM iterations ("
+            << " s (of which the projected line search " << summary.line_search_total_time_in_seconds
+            << " s, " << summary.num_line_search_steps << " trials), " << summary.iterations.size() - 1
+            << " LM iterations ("
             << summary.num_successful_steps << " successful), cost " << summary.initial_cost
             << " -> " << summary.final_cost;
     if (summary.termination_type == ceres::USER_FAILURE) {
