@@ -222,11 +222,7 @@ CLI::App* AddCompareCommand(CLI::App& app, CompareOptions* o) {
       ->check(CLI::PositiveNumber & FiniteNumber());
   sub->add_flag("--report-only", o->report_only,
                 "Reuse the runs in <out>/lm and <out>/adam: measure and report again without running");
-  sub->add_option("--probe-pixels", o->probe.pixels, "Pixels of the common loss measure")
-      ->check(CLI::Range(1, 1 << 20));
-  sub->add_option("--probe-spp", o->probe.spp, "Paths per pixel of each of its two path sets")
-      ->check(CLI::Range(1, 1 << 20));
-  sub->add_option("--probe-seed", o->probe.seed, "Seed of the probe's pixels and paths");
+  AddProbeOptions(*sub, &o->probe);
   sub->add_option("--probe-points", o->probe_points, "Estimates of a long history that are measured")
       ->check(CLI::Range(2, 100000));
   return sub;

@@ -734,6 +734,14 @@ void AddEstimateOptions(CLI::App& app, EstimateOptions* o) {
       ->check(CLI::Range(1, 1 << 24));
 }
 
+void AddProbeOptions(CLI::App& app, ProbeOptions* probe) {
+  app.add_option("--probe-pixels", probe->pixels, "Pixels of the common loss measure")
+      ->check(CLI::Range(1, 1 << 20));
+  app.add_option("--probe-spp", probe->spp, "Paths per pixel of each of its two path sets")
+      ->check(CLI::Range(1, 1 << 20));
+  app.add_option("--probe-seed", probe->seed, "Seed of the probe's pixels and paths");
+}
+
 int RunEstimate(const EstimateOptions& o) {
   std::error_code ec;
   const bool out_dir_existed = fs::exists(o.out_dir, ec);

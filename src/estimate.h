@@ -95,6 +95,9 @@ struct ProbeOptions {
   uint64_t seed = 0x9be;
 };
 
+// Adds --probe-pixels, --probe-spp and --probe-seed (compare, sweep, probe).
+void AddProbeOptions(CLI::App& app, ProbeOptions* probe);
+
 // The probe loss of each of `points` on the experiment `options` describes
 // (scene, target, truth, threads). Throws Interruption on Ctrl-C.
 std::vector<double> ProbeLosses(const EstimateOptions& options,

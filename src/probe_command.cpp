@@ -41,11 +41,7 @@ CLI::App* AddProbeCommand(CLI::App& app, ProbeCommandOptions* o) {
                   "With two --params: also this many evenly spaced points strictly between them")
       ->check(CLI::Range(0, 1000));
   sub->add_option("-o,--out", o->out_path, "JSON file written (default probe.json)");
-  sub->add_option("--probe-pixels", o->probe.pixels, "Pixels of the common loss measure")
-      ->check(CLI::Range(1, 1 << 20));
-  sub->add_option("--probe-spp", o->probe.spp, "Paths per pixel of each of its two path sets")
-      ->check(CLI::Range(1, 1 << 20));
-  sub->add_option("--probe-seed", o->probe.seed, "Seed of the probe's pixels and paths");
+  AddProbeOptions(*sub, &o->probe);
   return sub;
 }
 

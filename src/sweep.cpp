@@ -291,10 +291,7 @@ CLI::App* AddSweepCommand(CLI::App& app, SweepOptions* o) {
   sub->add_option("--run-budget", o->run_budget, "Seconds of estimation per run at most (0: 60, --quick 10)")
       ->check(CLI::NonNegativeNumber & FiniteNumber());
   sub->add_option("--solvers", o->solvers, "Solvers to sweep")->delimiter(',')->check(CLI::IsMember({"lm", "adam"}));
-  sub->add_option("--probe-pixels", o->probe.pixels, "Pixels of the image error's probe")
-      ->check(CLI::Range(1, 1 << 20));
-  sub->add_option("--probe-spp", o->probe.spp, "Paths per pixel of each of its two path sets")
-      ->check(CLI::Range(1, 1 << 20));
+  AddProbeOptions(*sub, &o->probe);
   const auto counts = CLI::Range(1, 1 << 24);
   sub->add_option("--lm-pixels", o->lm_pixels, "LM pixels per outer iteration, e.g. 32,128")->delimiter(',')->check(counts);
   sub->add_option("--lm-spp", o->lm_spp, "LM value paths per pixel")->delimiter(',')->check(counts);
@@ -323,7 +320,7 @@ int RunSweepCommand(const SweepOptions& o, const CLI::App& command) {
   const std::vector<std::string> passed_on =
       GivenArguments(command, {"--out", "--quick", "--run-budget", "--solvers", "--lm-pixels", "--lm-spp",
                                "--lm-deriv-spp", "--batch", "--spp", "--deriv-spp", "--probe-pixels",
-                               "--probe-spp"});
+                               "--probe-spp", "--probe-seed"});
   std::vector<SweepPoint> points = Grid(o);
   for (SweepPoint& pt : points) {
     std::vector<std::string> w = {"hairceres", "--solver", pt.solver};
