@@ -369,8 +369,7 @@ int RunSweepCommand(const SweepOptions& o, const CLI::App& command) {
     const double rms = ParamRmsError(pt.result);
     pt.param_error = rms >= 0.0 ? rms : NAN;
     try {
-      // Replayed from paths traced at the truth, when known, so that the
-      // runs' errors differ by their estimates alone.
+      // Fresh paths at the estimate, the same pixels and seeds for every run.
       pt.probe_loss = ProbeLosses(o.estimate, {FurParamsFromJson(pt.result["params"], pt.id)}, o.probe).front();
     } catch (const Interruption&) {
       interrupted = true;
