@@ -712,7 +712,7 @@ void AddEstimateOptions(CLI::App& app, EstimateOptions* o) {
   app.add_option("--lm-settle-tolerance", o->lm_settle_tolerance,
                  "LM: that agreement, as a fraction of each parameter's range")
       ->check(CLI::PositiveNumber);
-  app.add_option("--sampling", o->sampling, "LM pixel sampling: balanced or uniform")
+  app.add_option("--sampling", o->sampling, "LM pixel sampling: uniform (default) or balanced")
       ->check(CLI::IsMember({"balanced", "uniform"}));
   app.add_option("--batch", o->batch, "Adam: pixels per step")->check(CLI::Range(1, 1 << 20));
   app.add_option("--spp", o->spp, "Adam: radiance paths per pixel")->check(CLI::Range(1, 1 << 24));

@@ -32,7 +32,9 @@ struct EstimateOptions {
   // (their noise acts as a trust region), which slowed convergence more than
   // fewer pixels did; measurements in the README.
   int lm_pixels = 128;        // pixels per outer iteration
-  int lm_spp = 128;           // value paths per pixel, traced once per outer iteration
+  // Many value paths: fitting their glint noise drove the lobes sharp (from
+  // the truth, beta_m 2.05 -> 0.5 in 40 outer iterations at 128; README).
+  int lm_spp = 1024;          // value paths per pixel, traced once per outer iteration
   int lm_deriv_spp = 256;     // variation paths per pixel, replayed by LM
   int lm_inner = 3;           // LM iterations on one subset's replayed residuals
   // Box trust region per outer iteration (fraction of range): on the default
@@ -41,7 +43,9 @@ struct EstimateOptions {
   int lm_max_outer = 40;
   int lm_settle_window = 6;   // stopping rule (TailHasSettled)
   double lm_settle_tolerance = 0.005;
-  std::string sampling = "balanced";  // or "uniform"
+  // Uniform: the metric's weight 1 / (t^2 + 0.01) puts most of the loss in
+  // the dim pixels, which balanced sampling draws at half the rate (README).
+  std::string sampling = "uniform";  // or "balanced"
 
   // Adam, as the paper ran it.
   int batch = 16;

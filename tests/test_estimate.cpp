@@ -126,7 +126,7 @@ TEST_F(EstimateTest, LmWithoutMedullaEstimatesAndRecoversSixParameters) {
   const nlohmann::json r =
       Estimate("no_medulla", init,
                "--solver lm --lm-outer 20 --lm-pixels 150 --lm-spp 256 --lm-deriv-spp 256 --seed 2 "
-               "--target-spp 1024",
+               "--sampling balanced --target-spp 1024",
                truth);
   EXPECT_EQ(r["frozen_by_effects"], nlohmann::json({"kappa", "sigma_m_s", "sigma_m_a", "g"}));
   EXPECT_EQ(r["settings"]["fixed"], nlohmann::json::array());
@@ -140,7 +140,9 @@ TEST_F(EstimateTest, LmWithoutMedullaEstimatesAndRecoversSixParameters) {
     EXPECT_EQ(est[i], i == kKappa ? 0.0 : init[i]) << kFurParamNames[i];  // bit-identical
     EXPECT_TRUE(r["uncertainty"][std::string(kFurParamNames[i])].is_null()) << kFurParamNames[i];
   }
-  // Seed 2 ends within 3.2% of each range and at least 3 times closer than
+  // Balanced sampling: beta_m shows only in the highlights of the tiny
+  // scene's soft lights; uniform sampling left it at 3.73 (4.66 with 1024
+  // value paths) against 2.05. Seed 2 ends within 3.2% of each range and at least 3 times closer than
   // the start (l: 0.31 of its start's error). With seed 3, beta_m, which the
   // tiny scene's soft lights barely show, ended 12% of its range off (moving
   // away from its start), alpha 5.9% and l 6.2%; the other three as here.
