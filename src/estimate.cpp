@@ -425,6 +425,10 @@ SolveResult SolveLm(const EstimateOptions& o, const Experiment& e) {
     options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
     options.linear_solver_type = ceres::DENSE_QR;
     options.max_num_iterations = o.lm_inner;
+    options.initial_trust_region_radius = o.lm_initial_radius;
+    // 0 trials: the projected step is taken as it is, and the trust-region
+    // ratio alone accepts or rejects it.
+    if (!o.lm_line_search) options.max_num_line_search_step_size_iterations = 0;
     options.num_threads = e.setup.threads;
     options.logging_type = ceres::SILENT;
     options.callbacks.push_back(&stop);
@@ -706,6 +710,11 @@ void AddEstimateOptions(CLI::App& app, EstimateOptions* o) {
   app.add_option("--lm-step-limit", o->lm_step_limit,
                  "LM: largest move per outer iteration, as a fraction of each range (0: none)")
       ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--lm-line-search", o->lm_line_search,
+                 "LM: projected line search after steps that leave the box (on or off)");
+  app.add_option("--lm-initial-radius", o->lm_initial_radius,
+                 "LM: initial trust-region radius of each subset's solve")
+      ->check(CLI::PositiveNumber & FiniteNumber());
   app.add_option("--lm-settle-window", o->lm_settle_window,
                  "LM: stop when the means of the last two windows of this many iterates agree (0: never)")
       ->check(CLI::Range(0, 100000));
@@ -852,6 +861,8 @@ int RunEstimate(const EstimateOptions& o) {
                    {"lm_deriv_spp", o.lm_deriv_spp},
                    {"lm_inner", o.lm_inner},
                    {"lm_step_limit", o.lm_step_limit},
+                   {"lm_line_search", o.lm_line_search},
+                   {"lm_initial_radius", o.lm_initial_radius},
                    {"lm_settle_window", o.lm_settle_window},
                    {"lm_settle_tolerance", o.lm_settle_tolerance},       {"lm_max_outer", o.lm_max_outer},
                    {"sampling", o.sampling},       {"batch", o.batch},

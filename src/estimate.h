@@ -40,6 +40,13 @@ struct EstimateOptions {
   // Box trust region per outer iteration (fraction of range): on the default
   // experiment 0.05 halved image_rel_mse (0.065 -> 0.032) against none.
   double lm_step_limit = 0.05;
+  // Ceres follows each trust-region step that leaves the box with a projected
+  // line search, which evaluates the Jacobians at every trial and took most of
+  // each solve. Without it (with a smaller initial radius for damping) LM
+  // reached Adam's final loss 3-4x sooner, but ended with kappa further off
+  // on two of three seeds (README, "Where LM's time goes").
+  bool lm_line_search = true;
+  double lm_initial_radius = 1e4;  // Ceres' default
   int lm_max_outer = 40;
   int lm_settle_window = 6;   // stopping rule (TailHasSettled)
   double lm_settle_tolerance = 0.005;

@@ -407,6 +407,8 @@ TEST_F(BadInput, UnknownSolverOrSubcommandPrintsTheUsage) {
   ExpectUsageError(Run("render --params " + truth_ + " -o " + Out("img.exr")), {"--scene"});
   ExpectUsageError(Run("--sampling stratified"), {"--sampling", "stratified"});
   ExpectUsageError(Run("--lm-pixels 0"), {"--lm-pixels"});
+  ExpectUsageError(Run("--lm-initial-radius 0"), {"--lm-initial-radius"});
+  ExpectUsageError(Run("--lm-line-search maybe"), {"--lm-line-search", "maybe"});
   ExpectUsageError(Run("--threads many"), {"--threads"});
 }
 

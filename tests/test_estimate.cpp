@@ -216,6 +216,20 @@ TEST_F(EstimateTest, ResultJsonHasTheDocumentedSchema) {
   EXPECT_EQ(History(dir_ / "schema" / "history.csv").size(), 2u);
 }
 
+// Without Ceres' projected line search (damped by a small initial radius
+// instead) LM still lowers the error, and result.json says how it ran.
+TEST_F(EstimateTest, LmWithoutTheLineSearchLowersTheErrorAndRecordsItsSettings) {
+  const FurParams<double> init = TruthExcept({{kKappa, 0.55}, {kSigmaCA, 1.5}});
+  const nlohmann::json r =
+      Estimate("no_line_search", init,
+               "--solver lm --fix " + FixAllBut({kKappa, kSigmaCA}) +
+                   " --lm-outer 4 --lm-pixels 200 --lm-spp 32 --lm-deriv-spp 8"
+                   " --lm-line-search off --lm-initial-radius 10");
+  EXPECT_LT(r["image_rel_mse"].get<double>(), r["init_image_rel_mse"].get<double>());
+  EXPECT_EQ(r["settings"]["lm_line_search"], false);
+  EXPECT_EQ(r["settings"]["lm_initial_radius"], 10.0);
+}
+
 TEST_F(EstimateTest, AdamAndLmBothLowerTheErrorFromTheSameStart) {
   const FurParams<double> init = TruthExcept({{kKappa, 0.55}, {kSigmaCA, 1.5}});
   const std::string fix = " --fix " + FixAllBut({kKappa, kSigmaCA});
