@@ -50,8 +50,8 @@ struct EstimateOptions {
   int lm_max_outer = 40;
   int lm_settle_window = 6;   // stopping rule (TailHasSettled)
   double lm_settle_tolerance = 0.005;
-  // Uniform: the metric's weight 1 / (t^2 + 0.01) puts most of the loss in
-  // the dim pixels, which balanced sampling draws at half the rate (README).
+  // Uniform: the metric's weight 1 / (t^2 + 0.01) favours the dim pixels,
+  // which balanced sampling draws at 0.56 times the uniform rate (README).
   std::string sampling = "uniform";  // or "balanced"
 
   // Adam, as the paper ran it.
