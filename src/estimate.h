@@ -33,7 +33,7 @@ struct EstimateOptions {
   // fewer pixels did; measurements in the README.
   int lm_pixels = 128;        // pixels per outer iteration
   // Many value paths: fitting their glint noise drove the lobes sharp (from
-  // the truth, beta_m 2.05 -> 0.5 in 40 outer iterations at 128; README).
+  // the truth, beta_m 2.05 -> 0.5, its bound, within 30 s at 128; README).
   int lm_spp = 1024;          // value paths per pixel, traced once per outer iteration
   int lm_deriv_spp = 256;     // variation paths per pixel, replayed by LM
   int lm_inner = 3;           // LM iterations on one subset's replayed residuals

@@ -140,12 +140,12 @@ TEST_F(EstimateTest, LmWithoutMedullaEstimatesAndRecoversSixParameters) {
     EXPECT_EQ(est[i], i == kKappa ? 0.0 : init[i]) << kFurParamNames[i];  // bit-identical
     EXPECT_TRUE(r["uncertainty"][std::string(kFurParamNames[i])].is_null()) << kFurParamNames[i];
   }
-  // Balanced sampling: beta_m shows only in the highlights of the tiny
-  // scene's soft lights; uniform sampling left it at 3.73 (4.66 with 1024
-  // value paths) against 2.05. Seed 2 ends within 3.2% of each range and at
-  // least 3 times closer than the start (l: 0.31 of its start's error). With seed 3, beta_m, which the
-  // tiny scene's soft lights barely show, ended 12% of its range off (moving
-  // away from its start), alpha 5.9% and l 6.2%; the other three as here.
+  // Balanced sampling: the tiny scene's soft lights show beta_m only in its
+  // highlights, and uniform sampling left it at 3.73 (4.66 with 1024 value
+  // paths) against 2.05. Seed 2 ends within 3.2% of each range and at least 3
+  // times closer than the start (l: 0.31 of its start's error). With seed 3,
+  // beta_m ended 12% of its range off (moving away from its start), alpha
+  // 5.9% and l 6.2%; the other three as here.
   for (const auto& [i, v] : starts) {
     EXPECT_NEAR(est[i], truth[i], 0.05 * kFurParamBounds[i].range()) << kFurParamNames[i];
     const double closer = i == 4 ? 0.5 : 0.33;
