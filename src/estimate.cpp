@@ -711,7 +711,7 @@ void AddEstimateOptions(CLI::App& app, EstimateOptions* o) {
                  "LM: largest move per outer iteration, as a fraction of each range (0: none)")
       ->check(CLI::Range(0.0, 1.0));
   app.add_option("--lm-line-search", o->lm_line_search,
-                 "LM: projected line search after steps that leave the box (on or off)");
+                 "LM: Ceres' projected line search after each step (on or off)");
   app.add_option("--lm-initial-radius", o->lm_initial_radius,
                  "LM: initial trust-region radius of each subset's solve")
       ->check(CLI::PositiveNumber & FiniteNumber());

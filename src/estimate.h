@@ -38,13 +38,18 @@ struct EstimateOptions {
   int lm_deriv_spp = 256;     // variation paths per pixel, replayed by LM
   int lm_inner = 3;           // LM iterations on one subset's replayed residuals
   // Box trust region per outer iteration (fraction of range): on the default
-  // experiment 0.05 halved image_rel_mse (0.065 -> 0.032) against none.
-  double lm_step_limit = 0.05;
-  // Ceres follows each trust-region step that leaves the box with a projected
-  // line search, which evaluates the Jacobians at every trial and took most of
-  // each solve. Without it (with a smaller initial radius for damping) LM
-  // reached Adam's final loss 3-4x sooner, but ended with kappa further off
-  // on two of three seeds (README, "Where LM's time goes").
+  // experiment 0.05 halved image_rel_mse (0.065 -> 0.032) against none, and
+  // 0.1 reached Adam's final loss 2-3x sooner than 0.05, with lower parameter
+  // RMS errors on seeds 1-3 (README, "The box").
+  double lm_step_limit = 0.1;
+  // With bounds, Ceres follows every trust-region step with a projected
+  // Armijo line search whose cubic interpolation evaluates the Jacobians at
+  // each trial, the first included; it took most of each solve. Quadratic
+  // interpolation, which needs only the cost, was no faster on seeds 1-3
+  // (80-91 s against 84-87 s) and left kappa 24-53% off. Without the search
+  // (with a smaller initial radius for damping) LM reached Adam's final loss
+  // 3-4x sooner, but ended with kappa further off on two of three seeds
+  // (README, "Where LM's time goes").
   bool lm_line_search = true;
   double lm_initial_radius = 1e4;  // Ceres' default
   int lm_max_outer = 40;

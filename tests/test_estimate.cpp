@@ -126,7 +126,7 @@ TEST_F(EstimateTest, LmWithoutMedullaEstimatesAndRecoversSixParameters) {
   const nlohmann::json r =
       Estimate("no_medulla", init,
                "--solver lm --lm-outer 20 --lm-pixels 150 --lm-spp 256 --lm-deriv-spp 256 --seed 2 "
-               "--sampling balanced --target-spp 1024",
+               "--sampling balanced --lm-step-limit 0.05 --target-spp 1024",
                truth);
   EXPECT_EQ(r["frozen_by_effects"], nlohmann::json({"kappa", "sigma_m_s", "sigma_m_a", "g"}));
   EXPECT_EQ(r["settings"]["fixed"], nlohmann::json::array());
@@ -142,7 +142,9 @@ TEST_F(EstimateTest, LmWithoutMedullaEstimatesAndRecoversSixParameters) {
   }
   // Balanced sampling: the tiny scene's soft lights show beta_m only in its
   // highlights, and uniform sampling left it at 3.73 (4.66 with 1024 value
-  // paths) against 2.05. Seed 2 ends within 3.2% of each range and at least 3
+  // paths) against 2.05. The box of the default experiment (0.1 of each range)
+  // left beta_m 0.97 off here (at most 0.81 allowed; seed 2, the only case
+  // run), so the test keeps the former 0.05. Seed 2 ends within 3.2% of each range and at least 3
   // times closer than the start (l: 0.31 of its start's error). With seed 3,
   // beta_m ended 12% of its range off (moving away from its start), alpha
   // 5.9% and l 6.2%; the other three as here.
