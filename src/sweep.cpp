@@ -51,7 +51,7 @@ std::vector<SweepPoint> Grid(const SweepOptions& o) {
   };
   if (want("lm")) {
     for (int p : or_default(o.lm_pixels, {32, 128}))
-      for (int s : or_default(o.lm_spp, o.quick ? std::vector<int>{64} : std::vector<int>{32, 128}))
+      for (int s : or_default(o.lm_spp, o.quick ? std::vector<int>{64} : std::vector<int>{128, 1024}))
         for (int d : or_default(o.lm_deriv_spp, o.quick ? std::vector<int>{128} : std::vector<int>{64, 256})) {
           SweepPoint pt;
           pt.solver = "lm";
