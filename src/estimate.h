@@ -45,8 +45,9 @@ struct EstimateOptions {
   // With bounds, Ceres follows every trust-region step with a projected
   // Armijo line search whose cubic interpolation evaluates the Jacobians at
   // each trial, the first included; it took most of each solve. Quadratic
-  // interpolation, which needs only the cost, was no faster on seeds 1-3
-  // (80-91 s against 84-87 s) and left kappa 24-53% off. Without the search
+  // interpolation, which needs only the cost (a scratch flag, not kept), was
+  // no faster on seeds 1-3 (80-91 s against 84-87 s) and left kappa 24-53%
+  // off. Without the search
   // (with a smaller initial radius for damping) LM reached Adam's final loss
   // 3-4x sooner, but ended with kappa further off on two of three seeds
   // (README, "Where LM's time goes").

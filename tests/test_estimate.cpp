@@ -144,10 +144,10 @@ TEST_F(EstimateTest, LmWithoutMedullaEstimatesAndRecoversSixParameters) {
   // highlights, and uniform sampling left it at 3.73 (4.66 with 1024 value
   // paths) against 2.05. The box of the default experiment (0.1 of each range)
   // left beta_m 0.97 off here (at most 0.81 allowed; seed 2, the only case
-  // run), so the test keeps the former 0.05. Seed 2 ends within 3.2% of each range and at least 3
-  // times closer than the start (l: 0.31 of its start's error). With seed 3,
-  // beta_m ended 12% of its range off (moving away from its start), alpha
-  // 5.9% and l 6.2%; the other three as here.
+  // run), so the test keeps the former 0.05. Seed 2 ends within 3.2% of each
+  // range and at least 3 times closer than the start (l: 0.31 of its start's
+  // error). With seed 3, beta_m ended 12% of its range off (moving away from
+  // its start), alpha 5.9% and l 6.2%; the other three as here.
   for (const auto& [i, v] : starts) {
     EXPECT_NEAR(est[i], truth[i], 0.05 * kFurParamBounds[i].range()) << kFurParamNames[i];
     const double closer = i == 4 ? 0.5 : 0.33;
