@@ -240,6 +240,7 @@ Experiment SetUpExperiment(const EstimateOptions& o) {
   }
   // Built over the range the bounds and the fixed parameters can reach.
   e.setup = SetUpScene(scene_path, o.threads, ReachableMedullaRange(e.init, e.fixed), known);
+  e.setup.config.defensive_fraction = o.defensive_fraction;
   // Parameters that no simulated effect shows are frozen at their start
   // (kappa at 0 without the medulla).
   if (!e.setup.effects.medulla) e.init[kKappa] = 0.0;
@@ -707,6 +708,9 @@ void AddEstimateOptions(CLI::App& app, EstimateOptions* o) {
   app.add_option("--lm-inner", o->lm_inner, "LM: iterations per subset")->check(CLI::Range(1, 1000));
   app.add_option("--lm-outer", o->lm_max_outer, "LM: outer iterations at most")
       ->check(CLI::Range(1, 100000));
+  app.add_option("--defensive-sampling", o->defensive_fraction,
+                 "Fraction of sampled path directions drawn uniformly where the medulla scatters")
+      ->check(CLI::Range(0.0, 0.9));
   app.add_option("--lm-step-limit", o->lm_step_limit,
                  "LM: largest move per outer iteration, as a fraction of each range (0: none)")
       ->check(CLI::Range(0.0, 1.0));
@@ -865,7 +869,8 @@ int RunEstimate(const EstimateOptions& o) {
                    {"lm_initial_radius", o.lm_initial_radius},
                    {"lm_settle_window", o.lm_settle_window},
                    {"lm_settle_tolerance", o.lm_settle_tolerance},       {"lm_max_outer", o.lm_max_outer},
-                   {"sampling", o.sampling},       {"batch", o.batch},
+                   {"sampling", o.sampling},       {"defensive_sampling", o.defensive_fraction},
+                   {"batch", o.batch},
                    {"spp", o.spp},                 {"deriv_spp", o.deriv_spp},
                    {"lr", o.lr},                   {"lr_decay_steps", o.lr_decay_steps},
                    {"target_spp", o.target_spp},   {"eval_spp", o.eval_spp},

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "cost/pixel_sampling.h"
+#include "render/bcsdf.h"
 #include "render/fur_params.h"
 
 namespace CLI {
@@ -67,6 +68,10 @@ struct EstimateOptions {
   double lr = 0.01;           // fraction of each parameter's bound range per unit step
   double lr_decay_steps = 25; // the step decays as lr / (1 + step / this); 0: constant
   int adam_steps = 0;         // 0: until the time budget (default 600 s)
+
+  // Paths' fraction of defensive (uniform) directions where the medulla
+  // scatters (BcsdfConfig::defensive_fraction).
+  double defensive_fraction = kDefaultDefensiveFraction;
 
   // Target and final evaluation renders. image_rel_mse's noise is about
   // 13.8 (1/target_spp + 1/eval_spp) on the default experiment (the pixels'

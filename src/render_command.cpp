@@ -40,6 +40,7 @@ void CheckWritableImagePath(const std::string& path, const char* what) {
 nlohmann::json CountersToJson(const RenderCounters& c) {
   nlohmann::json lobes = nlohmann::json::object();
   for (int k = 0; k < kNumLobes; ++k) lobes[std::string(kLobeNames[k])] = c.lobe_samples[k];
+  lobes["defensive"] = c.lobe_samples[BcsdfSample::kDefensive];
   return {{"paths", c.paths},
           {"rays", c.rays()},
           {"camera_rays", c.camera_rays},

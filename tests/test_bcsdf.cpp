@@ -104,6 +104,49 @@ TEST(BcsdfEnergy, WhiteFurnaceAlbedoIsSumOfAttenuations) {
   EXPECT_EQ(cases, 128);
 }
 
+// A replay evaluates directions sampled at the tracing parameters with the
+// BCSDF at others. At the seed truth (kappa 0.36) the vertex at theta_i 0.3,
+// h 0.5 lies just outside the medulla (|h_m| 0.41); at kappa 0.46 it is
+// inside, with broad scattered lobes. Directions sampled at 0.36, weighted by
+// S_0.46 cos / pdf_0.36, must still estimate the albedo at 0.46: with the
+// defensive share they do (within 4 standard errors); the lobe samplers alone
+// reach less than half of the scattered lobes' albedo.
+TEST(BcsdfSampling, DefensiveShareLetsReplaysReachNewScatteredLobes) {
+  const double theta_i = 0.3, h = 0.5;
+  const FurParams<double> traced = SeedTruth();
+  FurParams<double> replayed = traced;
+  replayed[kKappa] = 0.46;
+  const auto estimate = [&](double defensive, double* scattered_share) {
+    BcsdfConfig config = FullConfig();
+    config.defensive_fraction = defensive;
+    TestRng rng(31);
+    std::vector<double> total, scattered;
+    for (int k = 0; k < 200000; ++k) {
+      BcsdfSample s;
+      ASSERT_TRUE(SampleBcsdf(traced, config, theta_i, h, Uniforms(rng), &s));
+      const BcsdfValue<double> v = EvaluateBcsdf(replayed, {theta_i, s.theta_o, s.phi, h}, config);
+      const double weight = std::cos(theta_i) / s.pdf;
+      total.push_back(v.total * weight);
+      scattered.push_back((v.lobes[kLobeTTs] + v.lobes[kLobeTRTs]) * weight);
+    }
+    const std::array<double, kNumLobes> albedo = LobeAlbedos(replayed, config, theta_i, h);
+    double expected = 0.0;
+    for (double a : albedo) expected += a;
+    const double expected_scattered = albedo[kLobeTTs] + albedo[kLobeTRTs];
+    ASSERT_GT(expected_scattered, 0.05 * expected);  // the new lobes matter
+    const MeanAndError est = Summarise(total);
+    if (defensive > 0.0) {
+      EXPECT_NEAR(est.mean, expected, 4.0 * est.std_error);
+    }
+    *scattered_share = Summarise(scattered).mean / expected_scattered;
+  };
+  double with_share = 0.0, without_share = 0.0;
+  estimate(kDefaultDefensiveFraction, &with_share);
+  estimate(0.0, &without_share);
+  EXPECT_GT(with_share, 0.9);
+  EXPECT_LT(without_share, 0.5);
+}
+
 // Every sample's pdf is the mixture pdf of its direction, so its weight
 // S cos / pdf equals value / BcsdfPdf.
 TEST(BcsdfSampling, SampleWeightIsValueOverPdf) {

@@ -4,6 +4,7 @@
 // a pilot render.
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <string>
 
 #include <ceres/jet.h>
@@ -59,14 +60,21 @@ class EffectsTest : public testing::TempDirTest {
     return path.string();
   }
 
-  static ImageRenderResult Render(const SceneSetup& s, const FurParams<double>& p, int spp = 4) {
-    const PathTracer tracer(*s.fibers, s.scene.views[0], 0, s.scene.background, s.config,
+  // `defensive` overrides the config's defensive share: it follows the
+  // medulla's scattered lobes (BcsdfConfig), so renders with and without
+  // them sample differently, and comparing their images bit for bit needs
+  // the same sampling.
+  static ImageRenderResult Render(const SceneSetup& s, const FurParams<double>& p, int spp = 4,
+                                  std::optional<double> defensive = std::nullopt) {
+    BcsdfConfig config = s.config;
+    if (defensive) config.defensive_fraction = *defensive;
+    const PathTracer tracer(*s.fibers, s.scene.views[0], 0, s.scene.background, config,
                             s.render_settings);
     ImageRenderOptions options;
     options.spp = spp;
     options.seed = 11;
     options.threads = 2;
-    return RenderViewImage(tracer, p, s.config, options);
+    return RenderViewImage(tracer, p, config, options);
   }
 
   static SceneSetup Setup(const std::string& path, const FurParams<double>& p) {
@@ -97,7 +105,7 @@ TEST_F(EffectsTest, LobesOffRenderAsTheFullModelWhereTheyVanish) {
   EXPECT_FALSE(r.effects.medulla);
   EXPECT_EQ(r.medulla, nullptr);  // the profiles are not built
   EXPECT_EQ(r.effects.lobes, LobeBit(kLobeR));
-  const ImageRenderResult a = Render(full, p), b = Render(r, p);
+  const ImageRenderResult a = Render(full, p, 4, 0.0), b = Render(r, p, 4, 0.0);
   EXPECT_GT(Sum(a.radiance), 0.0);
   EXPECT_TRUE(SameImage(a.radiance, b.radiance));
   for (int k = kLobeTT; k < kNumLobes; ++k) {
@@ -124,7 +132,7 @@ TEST_F(EffectsTest, MedullaOffRendersAsAMedullaThatDoesNothing) {
   ASSERT_NE(with.medulla, nullptr);
   EXPECT_EQ(without.medulla, nullptr);
   EXPECT_EQ(without.effects.lobes, kAllLobes & ~kScatteredLobes);
-  const ImageRenderResult a = Render(with, p), b = Render(without, p);
+  const ImageRenderResult a = Render(with, p, 4, 0.0), b = Render(without, p, 4, 0.0);
   EXPECT_TRUE(SameImage(a.radiance, b.radiance));
   EXPECT_EQ(b.energy.medulla, 0.0);
   EXPECT_EQ(b.counters.lobe_samples[kLobeTTs] + b.counters.lobe_samples[kLobeTRTs], 0u);

@@ -2,6 +2,7 @@
 // iterations: starting with every parameter on a bound, or exactly at the
 // truth, gives a finite estimate inside the bounds, no rejected step, and an
 // image that fits the target.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <string>
@@ -67,11 +68,12 @@ class EstimateStart : public testing::TinySceneCliTest {
   // Runs one estimate into out/<name> and checks what every start must give:
   // exit 0, finite parameters inside the bounds, finite losses, no rejected
   // step. Returns result.json.
-  json Estimate(const std::string& name, const std::string& solver, const std::string& init) {
+  json Estimate(const std::string& name, const std::string& solver, const std::string& init,
+                const std::string& extra = "") {
     out_ = dir_ / "out" / name;
     const testing::CommandResult r =
         Run(std::string(solver) + " --scene " + scene_ + " --truth " + truth_ + " --init " + init + " --out " +
-            out_.string() + " --target-spp 256 --eval-spp " + std::to_string(kEvalSpp));
+            out_.string() + " --target-spp 256 --eval-spp " + std::to_string(kEvalSpp) + extra);
     EXPECT_EQ(r.status, 0) << r.err;
     const json result = json::parse(ReadText(out_ / "result.json"));
     for (int i = 0; i < kNumFurParams; ++i) {
@@ -117,17 +119,27 @@ TEST_F(EstimateStart, OnTheBoundsWorksForAnotherTruth) {
 // itself; a good one does not fit it much worse. The truth's own error m0
 // (a render at the truth, another seed, the same samples) is a mean over the
 // ~36 covered pixels of squared noise: relative spread ~ sqrt(2 / 36) ~ 0.24,
-// so 2 m0 is four of its standard deviations above its mean.
+// so 2 m0 is four of its standard deviations above its mean. Each run also
+// wanders from the truth by its own noise: of single runs (seeds 1-20), 10-20%
+// ended above 2 m0, for LM and for Adam, whose normalised steps do not shrink
+// at the optimum. So the median of five seeds must stay below it (a seed's
+// 20% gives the median a 6% chance of failing).
 TEST_F(EstimateStart, AtTheTruthWorks) {
   for (const auto& [name, solver] : {std::pair{"lm", kLm}, std::pair{"adam", kAdam}}) {
-    const json result = Estimate(std::string(name) + "_truth", solver, truth_);
+    std::vector<double> errors;
+    for (int seed = 1; seed <= 5; ++seed) {
+      const json result = Estimate(std::string(name) + "_truth_" + std::to_string(seed), solver,
+                                   truth_, " --seed " + std::to_string(seed));
+      errors.push_back(result["image_rel_mse"].get<double>());
+    }
+    std::nth_element(errors.begin(), errors.begin() + 2, errors.end());
     const std::string truth_image = (out_ / "truth_render.exr").string();
     const testing::CommandResult r = Run("render --scene " + scene_ + " --params " + truth_ + " --spp " +
                                          std::to_string(kEvalSpp) + " --seed 77 -o " + truth_image);
     ASSERT_EQ(r.status, 0) << r.err;
     const Image target = ReadLuminanceImage((out_ / "target.exr").string(), 8, 8);
     const double m0 = RelativeMse(ReadLuminanceImage(truth_image, 8, 8), target);
-    EXPECT_LT(result["image_rel_mse"].get<double>(), 2.0 * m0) << name << ": truth's own error " << m0;
+    EXPECT_LT(errors[2], 2.0 * m0) << name << ": median of five seeds; truth's own error " << m0;
   }
 }
 

@@ -73,6 +73,7 @@ BcsdfSampler::BcsdfSampler(const FurParams<double>& p, const BcsdfConfig& config
   for (double x : probabilities_) sum += x;
   if (sum > 0.0) {
     for (double& x : probabilities_) x /= sum;
+    defensive_ = config.defensive();
   }
 }
 
@@ -94,22 +95,30 @@ double BcsdfSampler::Pdf(double theta_o, double phi) const {
   for (int lobe = 0; lobe < kNumLobes; ++lobe) {
     if (probabilities_[lobe] > 0.0) pdf += probabilities_[lobe] * LobePdf(lobe, theta_o, phi);
   }
-  return pdf;
+  return (1.0 - defensive_) * pdf + defensive_ / (4.0 * kPi);
 }
 
 bool BcsdfSampler::Sample(const std::array<double, 4>& u, BcsdfSample* sample) const {
   int lobe = -1;
+  // u[0] picks the defensive direction, or (rescaled to [0, 1)) a lobe.
+  const bool defensive = u[0] < defensive_;
+  const double u_lobe = defensive ? 0.0 : (u[0] - defensive_) / (1.0 - defensive_);
   double cdf = 0.0;
   for (int k = 0; k < kNumLobes; ++k) {
     if (probabilities_[k] <= 0.0) continue;
     lobe = k;  // the last lobe with mass absorbs round-off
     cdf += probabilities_[k];
-    if (u[0] < cdf) break;
+    if (u_lobe < cdf) break;
   }
   if (lobe < 0) return false;
 
   double theta_o, phi;
-  if (lobe < 3) {
+  if (defensive) {
+    // Uniform over the sphere: sin(theta_o) and phi uniform.
+    lobe = BcsdfSample::kDefensive;
+    theta_o = std::asin(std::clamp(2.0 * u[1] - 1.0, -1.0, 1.0));
+    phi = kPi * (2.0 * u[2] - 1.0);
+  } else if (lobe < 3) {
     // d'Eon's sampler of M about the tilted theta_i: the cosine of the angle
     // to the lobe's cone, then a uniform position around it.
     const double v = kVarianceScale[lobe] * beta_m_ * beta_m_;

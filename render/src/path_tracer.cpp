@@ -37,7 +37,7 @@ void RenderCounters::Add(const RenderCounters& o) {
   fiber_vertices += o.fiber_vertices;
   light_connections += o.light_connections;
   emission_hits += o.emission_hits;
-  for (int k = 0; k < kNumLobes; ++k) lobe_samples[k] += o.lobe_samples[k];
+  for (size_t k = 0; k < lobe_samples.size(); ++k) lobe_samples[k] += o.lobe_samples[k];
   occluded_shadow_rays += o.occluded_shadow_rays;
 }
 

@@ -36,10 +36,28 @@ struct BcsdfQuery {
 // What of the model runs: without medulla profiles the fiber has no medulla
 // (kappa = 0: the medulla neither scatters nor absorbs), as the spec's
 // "no medulla" effect.
+//
+// Defensive sampling: where the scattered lobes are simulated, this fraction
+// of sampled directions is drawn uniformly over the sphere. Paths are
+// replayed at other parameters, and a larger kappa gives a vertex traced
+// outside the medulla (or at its edge, where the scattered lobes are picked
+// rarely) broad scattered lobes that the lobe samplers almost never reach:
+// without it such replays miss most of that light, so a replay underestimated
+// the brightening of a larger kappa by ~19% and LM drifted to large kappa
+// (README, *Defensive sampling*). It costs at most a factor 1 / (1 - fraction)
+// in any sample's weight. Without the medulla no lobe appears where there was
+// none, and there it made the medulla-free test recovery worse: it is off.
+inline constexpr double kDefaultDefensiveFraction = 0.1;
+
 struct BcsdfConfig {
   const MedullaProfiles* medulla = nullptr;
   LobeMask lobes = kAllLobes;
+  double defensive_fraction = kDefaultDefensiveFraction;
   bool has_medulla() const { return medulla != nullptr; }
+  // The share of uniform directions that sampling draws.
+  double defensive() const {
+    return has_medulla() && (lobes & kScatteredLobes) ? defensive_fraction : 0.0;
+  }
 };
 
 template <typename T>
@@ -314,13 +332,15 @@ struct BcsdfSample {
   double theta_o = 0.0;
   double phi = 0.0;
   double pdf = 0.0;  // of the full mixture, per unit solid angle
-  int lobe = -1;     // the lobe it was drawn from
+  int lobe = -1;     // the lobe it was drawn from, or kDefensive
+  static constexpr int kDefensive = kNumLobes;  // a uniform (defensive) direction
 };
 
 // Samples omega_o at one fibre vertex (fixed theta_i, h) and evaluates the
 // mixture pdf, sharing everything that depends only on (theta_i, h): the
 // crossing, the lobe probabilities, and the medulla's contracted phi
-// distribution. Picks a lobe with probability proportional to its
+// distribution. Draws a uniform direction with the config's defensive
+// probability; otherwise picks a lobe with probability proportional to its
 // attenuation (luminance), then theta_o from d'Eon's sampler of M (shifted by
 // the tilt) and phi from the wrapped Gaussian, or for the scattered lobes phi
 // from the CN spline and sin(theta_o) uniform.
@@ -328,7 +348,8 @@ class BcsdfSampler {
  public:
   BcsdfSampler(const FurParams<double>& p, const BcsdfConfig& config, double theta_i, double h);
 
-  // Uses the four uniforms u. False if every lobe has zero attenuation.
+  // Uses the four uniforms u. False if every lobe has zero attenuation (then
+  // not even a defensive direction is drawn: nothing leaves the vertex).
   bool Sample(const std::array<double, 4>& u, BcsdfSample* sample) const;
   // The mixture pdf per unit solid angle of a direction omega_o.
   double Pdf(double theta_o, double phi) const;
@@ -342,7 +363,8 @@ class BcsdfSampler {
   FiberCrossing<double> c_;
   double alpha_, beta_m_, beta_n_;
   MedullaPhiDistribution phi_distribution_;  // when the medulla is hit
-  std::array<double, kNumLobes> probabilities_{};
+  std::array<double, kNumLobes> probabilities_{};  // of the lobes, summing to 1
+  double defensive_ = 0.0;  // probability of a uniform direction instead (BcsdfConfig)
 };
 
 // One-shot forms of BcsdfSampler.

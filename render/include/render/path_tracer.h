@@ -48,7 +48,8 @@ struct RenderCounters {
   uint64_t fiber_vertices = 0;
   uint64_t light_connections = 0;    // unoccluded next-event connections
   uint64_t emission_hits = 0;        // BCSDF-sampled rays that reached a light
-  std::array<uint64_t, kNumLobes> lobe_samples{};  // continuation lobe chosen
+  // Continuation lobe chosen; the last entry counts defensive (uniform) directions.
+  std::array<uint64_t, kNumLobes + 1> lobe_samples{};
   uint64_t occluded_shadow_rays = 0;
 
   void Add(const RenderCounters& o);
