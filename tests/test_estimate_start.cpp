@@ -120,10 +120,11 @@ TEST_F(EstimateStart, OnTheBoundsWorksForAnotherTruth) {
 // (a render at the truth, another seed, the same samples) is a mean over the
 // ~36 covered pixels of squared noise: relative spread ~ sqrt(2 / 36) ~ 0.24,
 // so 2 m0 is four of its standard deviations above its mean. Each run also
-// wanders from the truth by its own noise: of single runs (seeds 1-20), 10-20%
-// ended above 2 m0, for LM and for Adam, whose normalised steps do not shrink
-// at the optimum. So the median of five seeds must stay below it (a seed's
-// 20% gives the median a 6% chance of failing).
+// wanders from the truth by its own noise: of single Adam runs (seeds 1-20),
+// 3 ended above 2 m0 without defensive sampling and 4 with it (its normalised
+// steps do not shrink at the optimum), of single LM runs 1 in 10 (seeds 1-10).
+// So the median of five seeds must stay below it (a seed's 20% gives the
+// median a 6% chance of failing).
 TEST_F(EstimateStart, AtTheTruthWorks) {
   for (const auto& [name, solver] : {std::pair{"lm", kLm}, std::pair{"adam", kAdam}}) {
     std::vector<double> errors;
