@@ -185,9 +185,12 @@ void LoadTargets(const EstimateOptions& o, Experiment* e) {
                        "' has no target: give --target, a \"target\" in the scene, or --truth");
     }
     std::ostringstream key;
-    // The target depends on what is simulated (v3: effects), not only the scene file.
-    key << "target-v3|" << scene_text << "|" << v << "|" << o.target_spp << "|" << kTargetSeed
-        << "|" << e->setup.effects.Summary();
+    // The target depends on what is simulated (v3: effects), not only the
+    // scene file, and its noise on how paths sample (v4: the defensive share),
+    // so that a run on a fresh machine reproduces one on a machine with a cache.
+    key << "target-v4|" << scene_text << "|" << v << "|" << o.target_spp << "|" << kTargetSeed
+        << "|" << e->setup.effects.Summary() << "|defensive " << std::setprecision(17)
+        << e->setup.config.defensive();
     for (int i = 0; i < kNumFurParams; ++i) key << "|" << std::setprecision(17) << (*e->truth)[i];
     const fs::path cache_dir = fs::path(MedullaProfiles::DefaultCacheDir()) / "targets";
     const fs::path cached = cache_dir / ("target_" + HexHash(key.str()) + ".exr");
@@ -779,6 +782,7 @@ int RunEstimate(const EstimateOptions& o) {
                e.is_default ? "default experiment" : e.setup.scene.path.c_str(), e.pool.size(),
                e.setup.scene.views.size());
   std::fprintf(stderr, "effects: %s\n", e.setup.effects.Summary().c_str());
+  if (!e.target_cache_note.empty()) std::fprintf(stderr, "%s\n", e.target_cache_note.c_str());
   if (!e.frozen_by_effects.empty()) {
     std::string names;
     for (int i : e.frozen_by_effects) names += (names.empty() ? "" : ", ") + std::string(kFurParamNames[i]);

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cost/parameter_block.h"
+#include "render/image_io.h"
 #include "test_support.h"
 
 namespace hairceres {
@@ -216,6 +217,38 @@ TEST_F(EstimateTest, ResultJsonHasTheDocumentedSchema) {
     EXPECT_GT(fs::file_size(dir_ / "schema" / file), 0u) << file;
   }
   EXPECT_EQ(History(dir_ / "schema" / "history.csv").size(), 2u);
+}
+
+// The cached target is keyed by the sampler's defensive share too: it
+// changes the target's noise (not its expectation), and a run must render the
+// same target on a fresh machine as on one with an older cache.
+TEST_F(EstimateTest, TargetCacheKeepsSamplingsApart) {
+  const std::string quick =
+      "--solver lm --fix " + FixAllBut({kSigmaCA}) +
+      " --lm-outer 1 --lm-pixels 4 --lm-spp 8 --lm-deriv-spp 4 --target-spp 64 ";
+  const auto cached_path = [&]() -> std::string {
+    for (const char* lead : {"target rendered and cached in ", "target loaded from "}) {
+      const size_t at = last_.err.find(lead);
+      if (at == std::string::npos) continue;
+      const size_t begin = at + std::string(lead).size();
+      return last_.err.substr(begin, last_.err.find('\n', begin) - begin);
+    }
+    ADD_FAILURE() << "no target cache note in: " << last_.err;
+    return "";
+  };
+  const FurParams<double> init = TruthExcept({{kSigmaCA, 1.0}});
+  Estimate("share_0", init, quick + "--defensive-sampling 0");
+  const std::string without = cached_path();
+  Estimate("share_0.1", init, quick + "--defensive-sampling 0.1");
+  const std::string with = cached_path();
+  Estimate("share_0_again", init, quick + "--defensive-sampling 0");
+  EXPECT_NE(last_.err.find("target loaded from " + without), std::string::npos) << last_.err;
+  ASSERT_NE(without, with);
+  const Image a = ReadImage((dir_ / "share_0" / "target.exr").string());
+  const Image b = ReadImage((dir_ / "share_0.1" / "target.exr").string());
+  const Image c = ReadImage((dir_ / "share_0_again" / "target.exr").string());
+  EXPECT_EQ(a.pixels, c.pixels);
+  EXPECT_NE(a.pixels, b.pixels);
 }
 
 // Without Ceres' projected line search (damped by a small initial radius
