@@ -54,7 +54,11 @@ struct EstimateOptions {
   // (README, "Where LM's time goes").
   bool lm_line_search = true;
   double lm_initial_radius = 1e4;  // Ceres' default
-  int lm_max_outer = 40;
+  // 50 rather than 40: on the default experiment (seeds 1-3, 105-117 s on 2
+  // cores) kappa 10.0 / 17.8 / 7.1% of its range off against 9.5 / 21.7 / 7.8%,
+  // and 3 / 5 / 1 parameters not closer than the paper's estimate against
+  // 5 / 6 / 2: the medulla's valley is still being descended at 40 (README).
+  int lm_max_outer = 50;
   int lm_settle_window = 6;   // stopping rule (TailHasSettled)
   double lm_settle_tolerance = 0.005;
   // Uniform: the metric's weight 1 / (t^2 + 0.01) favours the dim pixels,
