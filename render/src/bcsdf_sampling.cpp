@@ -10,6 +10,10 @@
 namespace hairceres {
 namespace {
 
+// theta_o with sin(theta_o) uniform on [-1, 1], from one uniform u: the
+// scattered lobes' and the defensive directions' longitudinal sampler.
+double ThetaWithUniformSine(double u) { return std::asin(std::clamp(2.0 * u - 1.0, -1.0, 1.0)); }
+
 // erf^-1 on (-1, 1): Giles' single-precision approximation refined by two
 // Newton steps on std::erf, which brings it to double precision.
 double ErfInv(double y) {
@@ -116,7 +120,7 @@ bool BcsdfSampler::Sample(const std::array<double, 4>& u, BcsdfSample* sample) c
   if (defensive) {
     // Uniform over the sphere: sin(theta_o) and phi uniform.
     lobe = BcsdfSample::kDefensive;
-    theta_o = std::asin(std::clamp(2.0 * u[1] - 1.0, -1.0, 1.0));
+    theta_o = ThetaWithUniformSine(u[1]);
     phi = kPi * (2.0 * u[2] - 1.0);
   } else if (lobe < 3) {
     // d'Eon's sampler of M about the tilted theta_i: the cosine of the angle
@@ -142,7 +146,7 @@ bool BcsdfSampler::Sample(const std::array<double, 4>& u, BcsdfSample* sample) c
     const int order = lobe - kLobeTTs + 1;
     const double phi_q = phi_distribution_.Sample(u[1], u[2], nullptr);
     phi = WrapPi(phi_q + ScatteredAzimuthOffset(order, c_));
-    theta_o = std::asin(std::clamp(2.0 * u[3] - 1.0, -1.0, 1.0));
+    theta_o = ThetaWithUniformSine(u[3]);
   }
   sample->theta_o = theta_o;
   sample->phi = phi;
