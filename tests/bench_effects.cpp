@@ -14,12 +14,12 @@
 #include <benchmark/benchmark.h>
 #include <nlohmann/json.hpp>
 
-#include <ceres/ceres.h>
-
-#include "cost/fur_problem.h"
-#include "cost/pixel_residual.h"
+#include "cost/image_metric.h"
+#include "cost/parameter_block.h"
 #include "render/render_image.h"
 #include "render/scene_setup.h"
+#include "solve/experiment.h"
+#include "solve/lm.h"
 
 namespace hairceres {
 namespace {
@@ -83,59 +83,52 @@ BENCHMARK(BM_RenderDefaultMedulla)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
-// What the effects save the estimator, whose work is tracing pixel subsets
-// and replaying them with derivatives: the work of one LM outer iteration as
-// SolveLm does it by default, on 32 covered pixels of the default groom:
-// tracing 128 value and 256 variation paths per pixel at the seed's start,
-// and four evaluations of the subset's residuals and Jacobians (three LM
-// iterations' worth; the evaluations are counted, not left to a solve whose
-// path differs between the two cases), with the medulla (arg 1) and without
-// (arg 0: kappa = 0, four parameters frozen, their Jacobian columns not
-// read). One thread.
+// What the effects save the estimator: one LM outer iteration as the
+// estimator runs it (solve/lm.h, LmOuterIteration with the default LmOptions)
+// on the default groom at depth 4 from the seed's start, with the medulla
+// (arg 1) and without (arg 0: kappa = 0 in the start and the truth, four
+// parameters frozen). The target is rendered with 16 paths (its noise does
+// not change the iteration's work).
+std::string WriteParams(const std::string& name, const FurParams<double>& p) {
+  const fs::path dir = fs::temp_directory_path() / "hairceres_bench_effects";
+  fs::create_directories(dir);
+  const fs::path path = dir / (name + ".json");
+  std::ofstream(path) << FurParamsToJson(p).dump();
+  return path.string();
+}
+
+const Experiment& LmExperiment(bool medulla) {
+  static std::map<bool, std::unique_ptr<Experiment>> experiments;
+  auto& e = experiments[medulla];
+  if (e) return *e;
+  FurParams<double> init = SeedInitial(), truth = SeedTruth();
+  if (!medulla) init[kKappa] = truth[kKappa] = 0.0;
+  ExperimentOptions o;
+  o.scene_path = DefaultSceneWithEffects({{"max_depth", 4}}, medulla ? "lm_medulla" : "lm_no_medulla");
+  o.init_path = WriteParams(medulla ? "lm_init" : "lm_init_no_medulla", init);
+  o.truth_path = WriteParams(medulla ? "lm_truth" : "lm_truth_no_medulla", truth);
+  o.target_spp = 16;
+  o.threads = 1;
+  e = std::make_unique<Experiment>(SetUpExperiment(o));
+  return *e;
+}
+
 void BM_LmIterationMedulla(benchmark::State& state) {
   const bool medulla = state.range(0) != 0;
-  FurParams<double> start = SeedInitial();
-  if (!medulla) start[kKappa] = 0.0;
-  KnownParams known;
-  known.values = start;
-  known.known[kKappa] = true;
-  const SceneSetup& s = Setup(medulla ? "medulla" : "no_medulla", {{"max_depth", 4}}, known);
-  if (s.effects.medulla != medulla) state.SkipWithError("medulla not as asked");
-  const PathTracer tracer(*s.fibers, s.scene.views[0], 0, s.scene.background, s.config,
-                          s.render_settings);
-  const std::array<bool, kNumFurParams> shown = ParametersShown(s.effects.lobes, s.effects.medulla);
-  std::vector<int> fixed;
-  for (int i = 0; i < kNumFurParams; ++i) {
-    if (!shown[i]) fixed.push_back(i);
-  }
-  const Camera& cam = s.scene.views[0].camera;
-  RenderCounters counters;
-  uint64_t iteration = 0;
+  const Experiment& e = LmExperiment(medulla);
+  if (e.setup.effects.medulla != medulla) state.SkipWithError("medulla not as asked");
+  const LmOptions options;
+  const PixelSampler sampler(e.pool, options.sampling);
+  Rng rng(HashSeed(1, {0x11}));
+  std::vector<std::string> notes;
+  int k = 0;
   for (auto _ : state) {
-    ceres::Problem problem;
-    FurParams<double> y = start;
-    ++iteration;
-    for (int k = 0; k < 32; ++k) {
-      const int x = cam.width / 2 - 16 + k, py = cam.height / 2 - 8 + (k % 4) * 4;
-      PathRecord value_paths;
-      auto variation_paths = std::make_shared<PathRecord>();
-      tracer.TracePixel(x, py, start, 128, 11 + iteration, &value_paths, &counters);
-      tracer.TracePixel(x, py, start, 256, 13 + iteration, variation_paths.get(), &counters);
-      const double value = ReplayPath(value_paths, start, s.config);
-      problem.AddResidualBlock(new PixelResidual(variation_paths, value, 1.0, s.config), nullptr,
-                               y.v.data());
-    }
-    ConfigureFurParameterBlock(&problem, y.v.data(), fixed, 0.05);
-    double cost = 0.0;
-    ceres::CRSMatrix jacobian;
-    for (int evaluation = 0; evaluation < 4; ++evaluation) {
-      y[kAlpha] = start[kAlpha] + 0.01 * evaluation;  // a new point each time
-      problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, &jacobian);
-      benchmark::DoNotOptimize(jacobian.values.data());
-    }
+    const LmOuterStep step = LmOuterIteration(e, options, sampler, rng, 1, k++, e.init, &notes);
+    benchmark::DoNotOptimize(step.step.v.data());
+    state.counters["trace_s"] = step.trace_seconds;
+    state.counters["solve_s"] = step.solve_seconds;
   }
-  state.counters["paths/s"] =
-      benchmark::Counter(double(counters.paths), benchmark::Counter::kIsRate);
+  state.counters["pixels"] = options.pixels;
 }
 BENCHMARK(BM_LmIterationMedulla)->ArgName("medulla")->Arg(1)->Arg(0)
     ->Unit(benchmark::kMillisecond)->UseRealTime();
@@ -173,12 +166,7 @@ void BM_AutoDepthImageDifference(benchmark::State& state) {
   for (auto _ : state) {
     const ImageRenderResult a = Render(automatic, SeedTruth(), 16);
     const ImageRenderResult d = Render(deep, SeedTruth(), 16);
-    double sum = 0.0;
-    for (size_t k = 0; k < d.radiance.pixels.size(); ++k) {
-      const double diff = double(a.radiance.pixels[k]) - double(d.radiance.pixels[k]);
-      sum += diff * diff / (double(d.radiance.pixels[k]) * d.radiance.pixels[k] + 0.01);
-    }
-    rel_mse = sum / double(d.radiance.pixels.size());
+    rel_mse = ImageRelMse(a.radiance, d.radiance);
     energy_lost = 1.0 - a.energy.total / d.energy.total;
   }
   state.counters["auto_depth"] = automatic.render_settings.max_depth;

@@ -1,4 +1,4 @@
-// Bad input at the command line (issue 7): every case exits with status 2,
+// Bad input at the command line: every case exits with status 2,
 // prints one line on stderr naming the file or parameter at fault, prints
 // nothing on stdout and leaves no output file behind. Usage errors print the
 // usage instead of the single line.
@@ -325,7 +325,7 @@ TEST_F(BadInput, BadTargetImages) {
 
 // Lights so strong that every estimate overflows: a pixel whose estimate is
 // not finite is reported with its coordinates, never written, averaged over
-// or dropped silently (issue 7, item 4).
+// or dropped silently.
 TEST_F(BadInput, NonFinitePixelsAreReportedWithTheirCoordinates) {
   json doc = TinyScene();
   doc["views"][0]["lights"][0]["irradiance"] = 1e308;
@@ -358,7 +358,7 @@ TEST_F(BadInput, NonFinitePixelsAreReportedWithTheirCoordinates) {
   EXPECT_FALSE(fs::exists(Out("est") + "/estimate.exr"));
   EXPECT_NE(r.err.find("left out of this subset"), std::string::npos) << r.err;
   // So does Adam.
-  const CommandResult adam = Run("--solver adam --adam-steps 1 --batch 4 --spp 2 --deriv-spp 2 "
+  const CommandResult adam = Run("--solver adam --adam-steps 1 --adam-batch 4 --adam-spp 2 --adam-deriv-spp 2 "
                                  "--eval-spp 4 --scene " + scene + " --target " + target_path +
                                  " --out " + Out("adam"));
   ASSERT_EQ(adam.status, 0) << adam.err;
@@ -405,16 +405,41 @@ TEST_F(BadInput, UnknownSolverOrSubcommandPrintsTheUsage) {
   ExpectUsageError(Run("--solver newton"), {"--solver", "newton"});
   ExpectUsageError(Run("frobnicate"), {"frobnicate"});
   ExpectUsageError(Run("render --params " + truth_ + " -o " + Out("img.exr")), {"--scene"});
-  ExpectUsageError(Run("--sampling stratified"), {"--sampling", "stratified"});
+  ExpectUsageError(Run("--lm-sampling stratified"), {"--lm-sampling", "stratified"});
   ExpectUsageError(Run("--lm-pixels 0"), {"--lm-pixels"});
   ExpectUsageError(Run("--lm-initial-radius 0"), {"--lm-initial-radius"});
   ExpectUsageError(Run("--lm-line-search maybe"), {"--lm-line-search", "maybe"});
   ExpectUsageError(Run("--threads many"), {"--threads"});
 }
 
+// Adam's flags were unprefixed (and LM's sampling): a former name fails with
+// one line naming the new one, in every command that takes the estimator's
+// flags, before any work.
+TEST_F(BadInput, FormerFlagNamesNameTheirNewNames) {
+  const std::vector<std::pair<std::string, std::string>> renamed = {
+      {"--batch 16", "--adam-batch"}, {"--spp 64", "--adam-spp"}, {"--deriv-spp 8", "--adam-deriv-spp"},
+      {"--lr 0.02", "--adam-lr"}, {"--lr-decay-steps 5", "--adam-lr-decay-steps"}, {"--sampling uniform", "--lm-sampling"}};
+  for (const auto& [given, now] : renamed) {
+    for (const std::string command : {"", "compare ", "sweep "}) {
+      const CommandResult r = Run(command + given + " --out " + Out("est"));
+      const std::string flag = given.substr(0, given.find(' '));
+      EXPECT_EQ(r.status, 2) << command << given << ": " << r.err;
+      EXPECT_NE(r.err.find(flag + " is now " + now), std::string::npos) << command << given << ": " << r.err;
+      EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+      EXPECT_FALSE(fs::exists(Out("est"))) << command << given;
+    }
+  }
+  // Sweep's grid lists were renamed too; `render` keeps its own --spp.
+  const CommandResult sweep = Run("sweep --batch 16,32 --out " + Out("est"));
+  EXPECT_EQ(sweep.status, 2) << sweep.err;
+  EXPECT_NE(sweep.err.find("--batch is now --adam-batch"), std::string::npos) << sweep.err;
+  const CommandResult render = Run(Render(scene_, "--spp 2"));
+  EXPECT_EQ(render.status, 0) << render.err;
+}
+
 // CLI11's ranges let NaN through; the options reject it and infinities.
 TEST_F(BadInput, NonFiniteNumericOptions) {
-  ExpectUsageError(Run("--lr nan"), {"--lr", "finite"});
+  ExpectUsageError(Run("--adam-lr nan"), {"--adam-lr", "finite"});
   ExpectUsageError(Run("--time-budget inf"), {"--time-budget"});
   ExpectUsageError(Run("--time-budget nan"), {"--time-budget", "finite"});
   ExpectUsageError(Run(Render(scene_, "--exposure nan")), {"--exposure", "finite"});

@@ -127,7 +127,7 @@ TEST_F(EstimateTest, LmWithoutMedullaEstimatesAndRecoversSixParameters) {
   const nlohmann::json r =
       Estimate("no_medulla", init,
                "--solver lm --lm-outer 20 --lm-pixels 150 --lm-spp 256 --lm-deriv-spp 256 --seed 2 "
-               "--sampling balanced --lm-step-limit 0.05 --target-spp 1024",
+               "--lm-sampling balanced --lm-step-limit 0.05 --target-spp 1024",
                truth);
   EXPECT_EQ(r["frozen_by_effects"], nlohmann::json({"kappa", "sigma_m_s", "sigma_m_a", "g"}));
   EXPECT_EQ(r["settings"]["fixed"], nlohmann::json::array());
@@ -213,9 +213,17 @@ TEST_F(EstimateTest, ResultJsonHasTheDocumentedSchema) {
   EXPECT_EQ(r["iterations"], 2);
   EXPECT_EQ(r["interrupted"], false);
   EXPECT_EQ(r["history"], "history.csv");
-  for (const char* file : {"history.csv", "target.exr", "target.png", "estimate.exr", "estimate.png"}) {
+  for (const char* file : {"history.csv", "target.exr", "target.png", "estimate.exr", "estimate.png", "error.png"}) {
     EXPECT_GT(fs::file_size(dir_ / "schema" / file), 0u) << file;
   }
+  EXPECT_GT(r["error_map_max"].get<double>(), 0.0);
+  // The settings' keys follow the flags (Adam's and LM's prefixed).
+  for (const char* key : {"lm_pixels", "lm_spp", "lm_deriv_spp", "lm_sampling", "adam_batch", "adam_spp",
+                          "adam_deriv_spp", "adam_lr", "adam_lr_decay_steps", "adam_steps", "eval_spp", "fixed"}) {
+    EXPECT_TRUE(r["settings"].contains(key)) << key;
+  }
+  for (const char* key : {"batch", "spp", "deriv_spp", "lr", "sampling"}) EXPECT_FALSE(r["settings"].contains(key)) << key;
+  EXPECT_EQ(r["settings"]["fixed"].size(), size_t(kNumFurParams - 1));
   EXPECT_EQ(History(dir_ / "schema" / "history.csv").size(), 2u);
 }
 
@@ -275,7 +283,7 @@ TEST_F(EstimateTest, AdamAndLmBothLowerTheErrorFromTheSameStart) {
   // kappa not yet (0.56 against 0.36), an image worse than the start's
   // (0.092 against 0.088); after 120 steps kappa is at 0.46 and the image at 0.044.
   const nlohmann::json adam =
-      Estimate("adam", init, "--solver adam" + fix + " --adam-steps 120 --batch 16 --spp 256 --deriv-spp 32 --lr 0.02");
+      Estimate("adam", init, "--solver adam" + fix + " --adam-steps 120 --adam-batch 16 --adam-spp 256 --adam-deriv-spp 32 --adam-lr 0.02");
   for (const nlohmann::json* r : {&lm, &adam}) {
     EXPECT_LT((*r)["image_rel_mse"].get<double>(), (*r)["init_image_rel_mse"].get<double>())
         << (*r)["solver"];
@@ -295,8 +303,8 @@ TEST_F(EstimateTest, AdamStepDecaysWithLrDecaySteps) {
   // The largest move of a free parameter at a step, over its decayed bound.
   const auto worst_ratio = [&](const std::string& name, double tau) {
     std::ostringstream args;
-    args << "--solver adam" << fix << " --adam-steps 41 --batch 16 --spp 64 --deriv-spp 16 --lr " << kLr
-         << " --lr-decay-steps " << tau;
+    args << "--solver adam" << fix << " --adam-steps 41 --adam-batch 16 --adam-spp 64 --adam-deriv-spp 16 --adam-lr " << kLr
+         << " --adam-lr-decay-steps " << tau;
     Estimate(name, init, args.str());
     const auto rows = History(dir_ / name / "history.csv");
     EXPECT_EQ(rows.size(), 41u);

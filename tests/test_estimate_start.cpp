@@ -13,6 +13,7 @@
 
 #include "cost/parameter_block.h"
 #include "render/image_io.h"
+#include "cost/image_metric.h"
 #include "test_support.h"
 
 namespace hairceres {
@@ -25,18 +26,9 @@ using testing::TinyScene;
 
 // Few, cheap iterations of each solver.
 const char* const kLm = "--solver lm --lm-outer 4 --lm-pixels 36 --lm-spp 8";
-const char* const kAdam = "--solver adam --adam-steps 20 --batch 8 --spp 64 --deriv-spp 16";
+const char* const kAdam = "--solver adam --adam-steps 20 --adam-batch 8 --adam-spp 64 --adam-deriv-spp 16";
 constexpr int kEvalSpp = 64;
 
-// image_rel_mse's definition (issue 4).
-double RelativeMse(const Image& estimate, const Image& target) {
-  double sum = 0.0;
-  for (size_t k = 0; k < target.pixels.size(); ++k) {
-    const double d = double(estimate.pixels[k]) - target.pixels[k];
-    sum += d * d / (double(target.pixels[k]) * target.pixels[k] + 0.01);
-  }
-  return sum / double(target.pixels.size());
-}
 
 class EstimateStart : public testing::TinySceneCliTest {
  protected:
@@ -139,7 +131,7 @@ TEST_F(EstimateStart, AtTheTruthWorks) {
                                          std::to_string(kEvalSpp) + " --seed 77 -o " + truth_image);
     ASSERT_EQ(r.status, 0) << r.err;
     const Image target = ReadLuminanceImage((out_ / "target.exr").string(), 8, 8);
-    const double m0 = RelativeMse(ReadLuminanceImage(truth_image, 8, 8), target);
+    const double m0 = ImageRelMse(ReadLuminanceImage(truth_image, 8, 8), target);
     EXPECT_LT(errors[2], 2.0 * m0) << name << ": median of five seeds; truth's own error " << m0;
   }
 }

@@ -103,7 +103,7 @@ TEST_F(Interrupt, LmSavesTheBestEstimateSoFar) {
 TEST_F(Interrupt, AdamSavesTheBestEstimateSoFar) {
   const testing::CommandResult r =
       InterruptAt({"--solver", "adam", "--scene", scene_, "--truth", truth_, "--out", Out("est").string(),
-                   "--batch", "4", "--spp", "16", "--deriv-spp", "4", "--target-spp", "16", "--eval-spp", "16"},
+                   "--adam-batch", "4", "--adam-spp", "16", "--adam-deriv-spp", "4", "--target-spp", "16", "--eval-spp", "16"},
                   "adam iteration   10");
   EXPECT_EQ(r.status, kInterrupted) << r.err;
   const json result = ExpectInterruptedResult(Out("est"));

@@ -48,8 +48,8 @@ std::string WriteCommonInputs(const fs::path& dir) {
 
 // Short runs of both solvers (a few seconds each).
 const char* const kShortRuns =
-    " --lm-outer 6 --lm-pixels 64 --lm-spp 32 --lm-deriv-spp 64 --adam-steps 40 --batch 16 --spp 128"
-    " --deriv-spp 32 --lr 0.02";
+    " --lm-outer 6 --lm-pixels 64 --lm-spp 32 --lm-deriv-spp 64 --adam-steps 40 --adam-batch 16 --adam-spp 128"
+    " --adam-deriv-spp 32 --adam-lr 0.02";
 
 // Every src/href of the page: a relative path to a non-empty file beside it
 // (no network, no absolute paths), or an in-page anchor.
@@ -249,8 +249,8 @@ struct SweepCommand {
   static constexpr const char* kName = "SweepReport";
   static std::string Args(const fs::path& dir) {
     return "sweep " + WriteCommonInputs(dir) +
-           " --lm-outer 4 --lm-pixels 32 --lm-spp 16 --lm-deriv-spp 32,64 --batch 16 --spp 64 --deriv-spp 16"
-           " --lr 0.02 --run-budget 2 --probe-pixels 64 --probe-spp 16";
+           " --lm-outer 4 --lm-pixels 32 --lm-spp 16 --lm-deriv-spp 32,64 --adam-batch 16 --adam-spp 64 --adam-deriv-spp 16"
+           " --adam-lr 0.02 --run-budget 2 --probe-pixels 64 --probe-spp 16";
   }
 };
 using SweepReport = SharedRunTest<SweepCommand>;
@@ -343,8 +343,8 @@ TEST_F(ReportInterrupt, CompareKeepsTheFinishedRunAndWritesWhatItHas) {
   // LM finishes; Adam (unbounded steps, a long budget) is interrupted.
   const testing::CommandResult r =
       InterruptAdam("compare " + WriteCommonInputs(dir_) +
-                    " --lm-outer 4 --lm-pixels 64 --lm-spp 32 --lm-deriv-spp 64 --batch 16 --spp 128"
-                    " --deriv-spp 32 --time-budget 600 --out " + (dir_ / "cmp").string());
+                    " --lm-outer 4 --lm-pixels 64 --lm-spp 32 --lm-deriv-spp 64 --adam-batch 16 --adam-spp 128"
+                    " --adam-deriv-spp 32 --time-budget 600 --out " + (dir_ / "cmp").string());
   EXPECT_EQ(r.status, 130) << r.err;
   const json lm = json::parse(ReadText(dir_ / "cmp" / "lm" / "result.json"));
   EXPECT_EQ(lm["interrupted"], false);
@@ -366,7 +366,7 @@ TEST_F(ReportInterrupt, SweepKeepsTheFinishedRunsAndWritesWhatItHas) {
   // the paper's Adam never starts.
   const testing::CommandResult r =
       InterruptAdam("sweep " + WriteCommonInputs(dir_) +
-                    " --lm-outer 3 --lm-pixels 32 --lm-spp 16 --lm-deriv-spp 32 --batch 4 --spp 16 --deriv-spp 4"
+                    " --lm-outer 3 --lm-pixels 32 --lm-spp 16 --lm-deriv-spp 32 --adam-batch 4 --adam-spp 16 --adam-deriv-spp 4"
                     " --run-budget 600 --probe-pixels 32 --probe-spp 8 --out " + (dir_ / "sweep").string());
   EXPECT_EQ(r.status, 130) << r.err;
   const json j = json::parse(ReadText(dir_ / "sweep" / "sweep.json"));

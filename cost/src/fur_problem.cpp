@@ -38,17 +38,11 @@ void ConfigureFurParameterBlock(ceres::Problem* problem, double* params,
     problem->SetManifold(params, new ceres::SubsetManifold(kNumFurParams, fixed));
   }
   for (int i = 0; i < kNumFurParams; ++i) {
-    if (std::binary_search(fixed.begin(), fixed.end(), i)) continue;
+    if (IsFixed(fixed, i)) continue;
     const ParamBounds& b = kFurParamBounds[i];
     const double reach = step_limit > 0.0 ? step_limit * b.range() : b.range();
     problem->SetParameterLowerBound(params, i, std::max(b.lower, params[i] - reach));
     problem->SetParameterUpperBound(params, i, std::min(b.upper, params[i] + reach));
-  }
-}
-
-void ProjectOntoBounds(double* params) {
-  for (int i = 0; i < kNumFurParams; ++i) {
-    params[i] = std::clamp(params[i], kFurParamBounds[i].lower, kFurParamBounds[i].upper);
   }
 }
 

@@ -64,10 +64,7 @@ Eigen::MatrixXd PseudoInverse(const Eigen::MatrixXd& m, double relative, std::ve
 std::array<std::optional<double>, kNumFurParams> JacobianNoiseFactors(
     const PixelInformation& information, const std::vector<int>& fixed) {
   std::array<std::optional<double>, kNumFurParams> factors;
-  std::vector<int> free;
-  for (int i = 0; i < kNumFurParams; ++i) {
-    if (!std::binary_search(fixed.begin(), fixed.end(), i)) free.push_back(i);
-  }
+  const std::vector<int> free = FreeParameters(fixed);
   const int m = int(free.size());
   if (m == 0) return factors;
   Eigen::MatrixXd normal(m, m), corrected(m, m);

@@ -8,13 +8,12 @@
 namespace hairceres {
 
 MedullaRange ReachableMedullaRange(const FurParams<double>& values, const std::vector<int>& fixed) {
-  const auto is_fixed = [&](int i) { return std::find(fixed.begin(), fixed.end(), i) != fixed.end(); };
-  if (!is_fixed(kKappa) && !is_fixed(kSigmaMS) && !is_fixed(kEta) && !is_fixed(kG)) {
+  if (!IsFixed(fixed, kKappa) && !IsFixed(fixed, kSigmaMS) && !IsFixed(fixed, kEta) && !IsFixed(fixed, kG)) {
     return DefaultMedullaRange();
   }
-  const double kappa_max = is_fixed(kKappa) ? values.kappa() : kFurParamBounds[kKappa].upper;
-  const double sigma_max = is_fixed(kSigmaMS) ? values.sigma_m_s() : kFurParamBounds[kSigmaMS].upper;
-  const double eta_min = is_fixed(kEta) ? values.eta() : kFurParamBounds[kEta].lower;
+  const double kappa_max = IsFixed(fixed, kKappa) ? values.kappa() : kFurParamBounds[kKappa].upper;
+  const double sigma_max = IsFixed(fixed, kSigmaMS) ? values.sigma_m_s() : kFurParamBounds[kSigmaMS].upper;
+  const double eta_min = IsFixed(fixed, kEta) ? values.eta() : kFurParamBounds[kEta].lower;
   const double sin_t_max = 1.0 / eta_min;
   const double cos_t_min = std::sqrt(1.0 - sin_t_max * sin_t_max);
   // A floor keeps the s axes non-degenerate when sigma_m_s is fixed at 0
@@ -24,8 +23,8 @@ MedullaRange ReachableMedullaRange(const FurParams<double>& values, const std::v
   r.s_cn_max = std::max(kMinOpticalRadius, sigma_max * kappa_max / cos_t_min);
   r.s_cm_max = std::max(kMinOpticalRadius, sigma_max * kappa_max);
   r.ze_max = sin_t_max;
-  r.g_lo = is_fixed(kG) ? values.g() : kFurParamBounds[kG].lower;
-  r.g_hi = is_fixed(kG) ? values.g() : kFurParamBounds[kG].upper;
+  r.g_lo = IsFixed(fixed, kG) ? values.g() : kFurParamBounds[kG].lower;
+  r.g_hi = IsFixed(fixed, kG) ? values.g() : kFurParamBounds[kG].upper;
   return r;
 }
 

@@ -1,5 +1,6 @@
 #include "cost/parameter_block.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -12,6 +13,18 @@ int FurParamIndexOf(std::string_view name) {
     if (kFurParamNames[i] == name) return i;
   }
   return -1;
+}
+
+bool IsFixed(const std::vector<int>& fixed, int i) {
+  return std::find(fixed.begin(), fixed.end(), i) != fixed.end();
+}
+
+std::vector<int> FreeParameters(const std::vector<int>& fixed) {
+  std::vector<int> free;
+  for (int i = 0; i < kNumFurParams; ++i) {
+    if (!IsFixed(fixed, i)) free.push_back(i);
+  }
+  return free;
 }
 
 FurParams<double> FurParamsFromJson(const nlohmann::json& j, const std::string& source) {

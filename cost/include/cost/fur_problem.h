@@ -22,7 +22,4 @@ std::vector<int> ParseFixedParameters(const std::string& names);
 void ConfigureFurParameterBlock(ceres::Problem* problem, double* params,
                                 const std::vector<int>& fixed, double step_limit = 0.0);
 
-// Projects onto the bounds (used by the Adam baseline after each step).
-void ProjectOntoBounds(double* params);
-
 }  // namespace hairceres

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -35,6 +36,11 @@ inline constexpr std::array<ParamBounds, kNumFurParams> kFurParamBounds = {{
 
 inline constexpr std::array<std::string_view, kNumFurParams> kFurParamUnits = {
     "deg", "deg", "deg", "", "", "", "1/radius", "1/radius", "1/radius", ""};
+
+// Whether parameter i is among `fixed` (indices, in any order).
+bool IsFixed(const std::vector<int>& fixed, int i);
+// The indices not among `fixed`, in order.
+std::vector<int> FreeParameters(const std::vector<int>& fixed);
 
 // A bad parameter file or value. The message names the source and the parameter.
 class ParamError : public std::runtime_error {

@@ -4,12 +4,16 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
-#include "interrupt.h"
+#include "solve/input_error.h"
+#include "solve/interrupt.h"
+#include "solve/output_files.h"
+#include "solve/progress.h"
 #include "cost/parameter_block.h"
 #include "render/render_image.h"
 #include "render/scene_setup.h"
@@ -65,6 +69,59 @@ nlohmann::json ImageStatsToJson(const Image& image) {
   return {{"mean", sum / n}, {"max", max}, {"nonzero_fraction", nonzero / n}};
 }
 
+// Renders and writes one view; its statistics, or nothing when interrupted.
+std::optional<nlohmann::json> RenderView(const RenderCommandOptions& o, const SceneSetup& setup, int v,
+                                         const FurParams<double>& p, EffectEnergy* energy) {
+  const View& view = setup.scene.views[v];
+  const bool several = setup.scene.views.size() > 1;
+  const PathTracer tracer(*setup.fibers, view, v, setup.scene.background, setup.config, setup.render_settings);
+  ImageRenderOptions options;
+  options.spp = o.spp;
+  options.seed = o.seed;
+  options.threads = setup.threads;
+  options.derivatives = !o.derivatives_path.empty();
+  options.progress = PercentProgress("render " + view.name, 5);
+  options.cancelled = Interrupted;
+  const ImageRenderResult result = RenderViewImage(tracer, p, setup.config, options);
+  if (result.cancelled) {
+    std::fprintf(stderr, "\rrender %s: interrupted; %d of %zu view(s) written\n", view.name.c_str(), v,
+                 setup.scene.views.size());
+    return std::nullopt;
+  }
+  std::fprintf(stderr, "\rrender %s: done in %.2f s\n", view.name.c_str(), result.trace_seconds);
+  if (result.num_non_finite > 0) {
+    // Never hand back a NaN: the image is not written.
+    throw InputError(o.scene_path + ": " + result.NonFiniteMessage(view.name) + " with " + o.params_path +
+                     "; nothing written for this view");
+  }
+  const auto write_start = std::chrono::steady_clock::now();
+  ImageWriteOptions write_options;
+  write_options.exposure = o.exposure;
+  WriteImage(PathForView(o.output_path, view.name, several), result.radiance, write_options);
+  if (options.derivatives) WriteImage(PathForView(o.derivatives_path, view.name, several), result.derivatives);
+  energy->Add(result.energy);
+  nlohmann::json vj = CountersToJson(result.counters);
+  vj["image"] = ImageStatsToJson(result.radiance);
+  vj["name"] = view.name;
+  vj["width"] = view.camera.width;
+  vj["height"] = view.camera.height;
+  vj["seconds"] = {{"render", result.trace_seconds}, {"write", Seconds(write_start)}};
+  vj["paths_per_second"] = result.counters.paths / std::max(result.trace_seconds, 1e-9);
+  vj["rays_per_second"] = result.counters.rays() / std::max(result.trace_seconds, 1e-9);
+  return vj;
+}
+
+void CheckRenderOutputs(const RenderCommandOptions& o) {
+  CheckWritableImagePath(o.output_path, "the image");
+  if (!o.derivatives_path.empty()) {
+    CheckWritableImagePath(o.derivatives_path, "--derivatives");
+    if (std::filesystem::path(o.derivatives_path).extension() != ".exr") {
+      throw InputError(o.derivatives_path + ": --derivatives must be an .exr file");
+    }
+  }
+  if (!o.stats_path.empty()) CheckOutputPath(o.stats_path);
+}
+
 }  // namespace
 
 void AddRenderCommand(CLI::App& app, RenderCommandOptions* o) {
@@ -83,79 +140,23 @@ void AddRenderCommand(CLI::App& app, RenderCommandOptions* o) {
 
 int RunRenderCommand(const RenderCommandOptions& o) {
   const auto start = std::chrono::steady_clock::now();
-  CheckWritableImagePath(o.output_path, "the image");
-  if (!o.derivatives_path.empty()) {
-    CheckWritableImagePath(o.derivatives_path, "--derivatives");
-    if (std::filesystem::path(o.derivatives_path).extension() != ".exr") {
-      throw InputError(o.derivatives_path + ": --derivatives must be an .exr file");
-    }
-  }
-  if (!o.stats_path.empty()) CheckOutputPath(o.stats_path);
+  CheckRenderOutputs(o);
   const FurParams<double> p = LoadFurParams(o.params_path);
   // Every parameter is known: a kappa of 0 switches the medulla off.
-  SceneSetup setup = SetUpScene(o.scene_path, o.threads, DefaultMedullaRange(), KnownParams::All(p));
+  const SceneSetup setup = SetUpScene(o.scene_path, o.threads, DefaultMedullaRange(), KnownParams::All(p));
   std::fprintf(stderr, "effects: %s\n", setup.effects.Summary().c_str());
-
   // Ctrl-C from here on: the views already written stay, the one in progress
   // is dropped (before, there is nothing to keep and the default action
   // ends the process).
   const InterruptHandler interrupt_handler;
-  nlohmann::json stats;
-  stats["scene"] = o.scene_path;
-  stats["spp"] = o.spp;
-  stats["seed"] = o.seed;
-  stats["threads"] = setup.threads;
-  stats["seconds"] = setup.seconds;
+  nlohmann::json stats = {{"scene", o.scene_path}, {"spp", o.spp}, {"seed", o.seed}, {"threads", setup.threads},
+                          {"seconds", setup.seconds}};
   nlohmann::json views = nlohmann::json::array();
   EffectEnergy energy;
-  const bool several = setup.scene.views.size() > 1;
   for (size_t v = 0; v < setup.scene.views.size(); ++v) {
-    const View& view = setup.scene.views[v];
-    const PathTracer tracer(*setup.fibers, view, int(v), setup.scene.background, setup.config,
-                            setup.render_settings);
-    ImageRenderOptions options;
-    options.spp = o.spp;
-    options.seed = o.seed;
-    options.threads = setup.threads;
-    options.derivatives = !o.derivatives_path.empty();
-    int last_percent = -1;
-    options.progress = [&](double f) {
-      const int percent = int(100.0 * f);
-      if (percent / 5 == last_percent / 5) return;
-      last_percent = percent;
-      std::fprintf(stderr, "\rrender %s: %3d%%", view.name.c_str(), percent);
-    };
-    std::fprintf(stderr, "\rrender %s:   0%%", view.name.c_str());
-    options.cancelled = Interrupted;
-    const ImageRenderResult result = RenderViewImage(tracer, p, setup.config, options);
-    if (result.cancelled) {
-      std::fprintf(stderr, "\rrender %s: interrupted; %zu of %zu view(s) written\n", view.name.c_str(), v,
-                   setup.scene.views.size());
-      return kInterruptedExitStatus;
-    }
-    std::fprintf(stderr, "\rrender %s: done in %.2f s\n", view.name.c_str(), result.trace_seconds);
-    if (result.num_non_finite > 0) {
-      // Never hand back a NaN: the image is not written.
-      throw InputError(o.scene_path + ": " + result.NonFiniteMessage(view.name) + " with " +
-                       o.params_path + "; nothing written for this view");
-    }
-    const auto write_start = std::chrono::steady_clock::now();
-    ImageWriteOptions write_options;
-    write_options.exposure = o.exposure;
-    WriteImage(PathForView(o.output_path, view.name, several), result.radiance, write_options);
-    if (options.derivatives) {
-      WriteImage(PathForView(o.derivatives_path, view.name, several), result.derivatives);
-    }
-    energy.Add(result.energy);
-    nlohmann::json vj = CountersToJson(result.counters);
-    vj["image"] = ImageStatsToJson(result.radiance);
-    vj["name"] = view.name;
-    vj["width"] = view.camera.width;
-    vj["height"] = view.camera.height;
-    vj["seconds"] = {{"render", result.trace_seconds}, {"write", Seconds(write_start)}};
-    vj["paths_per_second"] = result.counters.paths / std::max(result.trace_seconds, 1e-9);
-    vj["rays_per_second"] = result.counters.rays() / std::max(result.trace_seconds, 1e-9);
-    views.push_back(vj);
+    std::optional<nlohmann::json> view = RenderView(o, setup, int(v), p, &energy);
+    if (!view) return kInterruptedExitStatus;
+    views.push_back(std::move(*view));
   }
   stats["views"] = views;
   // What was simulated and why, each effect's share of the rendered energy.

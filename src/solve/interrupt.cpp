@@ -1,4 +1,4 @@
-#include "interrupt.h"
+#include "solve/interrupt.h"
 
 #include <atomic>
 #include <csignal>

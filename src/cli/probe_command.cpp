@@ -6,7 +6,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -15,10 +14,12 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
-#include "estimate.h"
-#include "interrupt.h"
-#include "reports.h"
+#include "estimate_flags.h"
 #include "cost/parameter_block.h"
+#include "solve/input_error.h"
+#include "solve/interrupt.h"
+#include "solve/output_files.h"
+#include "solve/run_record.h"
 
 namespace hairceres {
 
@@ -27,21 +28,15 @@ CLI::App* AddProbeCommand(CLI::App& app, ProbeCommandOptions* o) {
       "probe", "The common loss of compare at parameter files, and along the segment between two");
   // The experiment's options only: scene, target, truth and the start (whose
   // values and fixed parameters decide the simulated effects, as in an estimate).
-  AddEstimateOptions(*sub, &o->estimate);
-  const std::set<std::string> kept = {"help", "scene", "target", "init", "truth", "fix", "threads", "target-spp"};
-  std::vector<CLI::Option*> others;
-  for (CLI::Option* option : sub->get_options()) {
-    if (option->get_lnames().empty() || !kept.count(option->get_lnames().front())) others.push_back(option);
-  }
-  for (CLI::Option* option : others) sub->remove_option(option);
-  sub->add_option("--params", o->params_paths, "Parameter files to measure (one or more)")
+  AddExperimentFlags(*sub, &o->experiment);
+  sub->add_option("--params", o->params_paths, "Parameter or result.json files to measure (one or more)")
       ->required()
       ->check(CLI::ExistingFile);
   sub->add_option("--segment", o->segment,
                   "With two --params: also this many evenly spaced points strictly between them")
       ->check(CLI::Range(0, 1000));
   sub->add_option("-o,--out", o->out_path, "JSON file written (default probe.json)");
-  AddProbeOptions(*sub, &o->probe);
+  AddProbeFlags(*sub, &o->probe);
   return sub;
 }
 
@@ -57,7 +52,7 @@ int RunProbeCommand(const ProbeCommandOptions& o) {
     FurParams<double> params;
   };
   std::vector<Point> points;
-  for (const std::string& path : o.params_paths) points.push_back({path, NAN, LoadFurParams(path)});
+  for (const std::string& path : o.params_paths) points.push_back({path, NAN, LoadParamsOrResult(path)});
   if (o.segment > 0) {
     const FurParams<double> a = points[0].params, b = points[1].params;
     points[0].t = 0.0;
@@ -77,7 +72,7 @@ int RunProbeCommand(const ProbeCommandOptions& o) {
   for (const Point& p : points) params.push_back(p.params);
   std::fprintf(stderr, "probe: %zu point(s), %d pixels x 2 x %d paths each\n", points.size(), o.probe.pixels,
                o.probe.spp);
-  const std::vector<double> losses = ProbeLosses(o.estimate, params, o.probe);
+  const std::vector<double> losses = ProbeLosses(SetUpExperiment(o.experiment), params, o.probe);
 
   nlohmann::json j;
   j["probe"] = {{"pixels", o.probe.pixels}, {"spp", o.probe.spp}, {"seed", o.probe.seed}};

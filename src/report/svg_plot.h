@@ -15,6 +15,7 @@ struct PlotSeries {
   bool markers = false;          // a dot per point
   bool dashed = false;
   double marker_radius = 3.0;
+  double stroke_width = 1.5;
   std::vector<std::string> tooltips;  // per point, shown on hover (SVG <title>)
 };
 

@@ -14,6 +14,8 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "solve/input_error.h"
+#include "solve/output_files.h"
 #include "cost/parameter_block.h"
 #include "render/atomic_file.h"
 #include "render/bcsdf.h"

@@ -1,0 +1,33 @@
+#include <CLI/CLI.hpp>
+
+#include "commands.h"
+#include "estimate_flags.h"
+
+namespace hairceres {
+
+CLI::App* AddCompareCommand(CLI::App& app, CompareOptions* o) {
+  CLI::App* sub = app.add_subcommand("compare", "Adam against LM on one experiment: report.html and compare.json");
+  AddEstimateFlags(*sub, &o->estimate);
+  for (const char* name : {"--solver", "--out", "--time-budget"}) sub->remove_option(sub->get_option(name));
+  sub->add_option("--out", o->out_dir, "Output folder (runs in <out>/lm and <out>/adam)");
+  sub->add_option("--time-budget", o->time_budget, "Seconds of Adam; LM stops by its own rule, at the latest then")
+      ->check(CLI::PositiveNumber & FiniteNumber());
+  sub->add_flag("--report-only", o->report_only,
+                "Reuse the runs in <out>/lm and <out>/adam: measure and report again without running");
+  AddProbeFlags(*sub, &o->probe);
+  sub->add_option("--probe-points", o->probe_points, "Estimates of a long history that are measured")
+      ->check(CLI::Range(2, 100000));
+  return sub;
+}
+
+int RunCompareCommand(CompareOptions o, const CLI::App& command) {
+  o.eval_spp_given = command.get_option("--eval-spp")->count() > 0;
+  o.command_words = {"hairceres", "compare"};
+  const std::vector<std::string> given = GivenArguments(command, {});
+  o.command_words.insert(o.command_words.end(), given.begin(), given.end());
+  o.run_arguments = GivenArguments(command, {"--out", "--time-budget", "--probe-pixels", "--probe-spp",
+                                             "--probe-seed", "--probe-points", "--report-only"});
+  return RunCompare(o);
+}
+
+}  // namespace hairceres

@@ -1,0 +1,26 @@
+#include <algorithm>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "commands.h"
+
+namespace hairceres {
+
+std::vector<std::string> GivenArguments(const CLI::App& app, const std::vector<std::string>& skip) {
+  std::vector<std::string> words;
+  for (const CLI::Option* opt : app.get_options()) {
+    if (opt->count() == 0) continue;
+    const std::string name = opt->get_name();
+    if (name.empty() || std::find(skip.begin(), skip.end(), name) != skip.end()) continue;
+    words.push_back(name);
+    if (opt->get_items_expected_max() == 0) continue;  // a flag
+    std::string value;
+    for (const std::string& r : opt->results()) value += (value.empty() ? "" : ",") + r;
+    words.push_back(value);
+  }
+  return words;
+}
+
+}  // namespace hairceres

@@ -1,0 +1,244 @@
+#include "solve/experiment.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <glog/logging.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "cost/fur_problem.h"
+#include "cost/medulla_range.h"
+#include "cost/parameter_block.h"
+#include "render/effects.h"
+#include "render/render_image.h"
+#include "solve/input_error.h"
+#include "solve/interrupt.h"
+#include "solve/progress.h"
+#include "solve/target_cache.h"
+
+namespace hairceres {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Seed of the target renders (a stream of its own).
+constexpr uint64_t kTargetSeed = 0x7a79e7;
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// The target's mean over the 3x3 pixels around (x, y) (PixelRef::level).
+double Level(const Image& t, int x, int y) {
+  double sum = 0.0;
+  int n = 0;
+  for (int dy = -1; dy <= 1; ++dy) {
+    for (int dx = -1; dx <= 1; ++dx) {
+      const int xx = x + dx, yy = y + dy;
+      if (xx < 0 || yy < 0 || xx >= t.width || yy >= t.height) continue;
+      sum += t.at(xx, yy, 0);
+      ++n;
+    }
+  }
+  return sum / n;
+}
+
+// Pixels whose camera rays can reach a fibre (16 stratified rays); the others
+// see only the background, whatever the parameters.
+std::vector<PixelRef> CoveredPixels(const Experiment& e) {
+  std::vector<PixelRef> pool;
+  for (size_t v = 0; v < e.setup.scene.views.size(); ++v) {
+    const Camera& cam = e.setup.scene.views[v].camera;
+    for (int y = 0; y < cam.height; ++y) {
+      for (int x = 0; x < cam.width; ++x) {
+        bool covered = false;
+        for (int k = 0; k < 16 && !covered; ++k) {
+          const Ray r = cam.GenerateRay(x + (k % 4 + 0.5) / 4.0, y + (k / 4 + 0.5) / 4.0);
+          covered = e.setup.fibers->Intersect(r.origin.cast<float>(), r.dir.cast<float>()).has_value();
+        }
+        if (!covered) continue;
+        const Image& t = e.targets[v];
+        pool.push_back({int(v), x, y, double(t.at(x, y, 0)), Level(t, x, y)});
+      }
+    }
+  }
+  return pool;
+}
+
+// A view's target rendered at the truth, through the cache.
+Image RenderedTarget(const ExperimentOptions& o, const std::string& scene_text, int v, Experiment* e) {
+  const View& view = e->setup.scene.views[v];
+  TargetKey key;
+  key.scene_text = scene_text;
+  key.view = v;
+  key.spp = o.target_spp;
+  key.seed = kTargetSeed;
+  key.effects = e->setup.effects.Summary();
+  key.defensive = e->setup.config.defensive();
+  key.truth = *e->truth;
+  const TargetCache cache = TargetCache::Default();
+  if (std::optional<Image> cached = cache.Load(key, view.camera.width, view.camera.height)) {
+    e->target_cache_note = "target loaded from " + cache.PathOf(key).string();
+    return std::move(*cached);
+  }
+  Image target = [&] {
+    try {
+      return RenderViewAt(*e, v, *e->truth, o.target_spp, kTargetSeed, "target");
+    } catch (const NonFiniteRender& err) {
+      throw InputError(e->setup.scene.path + ": " + err.what() + " at the truth");
+    }
+  }();
+  const std::string problem = cache.Store(key, target);
+  if (problem.empty()) {
+    e->target_cache_note = "target rendered and cached in " + cache.PathOf(key).string();
+  } else {
+    LOG(WARNING) << "Cannot cache the target: " << problem;
+  }
+  return target;
+}
+
+// The target of each view: the given image, or a render at the truth.
+void LoadTargets(const ExperimentOptions& o, Experiment* e) {
+  const auto& views = e->setup.scene.views;
+  if (!o.target_path.empty() && views.size() != 1) {
+    throw InputError("--target: the scene has " + std::to_string(views.size()) +
+                     " views; give each view's target in the scene file");
+  }
+  const std::string scene_text = ReadText(e->setup.scene.path);
+  for (size_t v = 0; v < views.size(); ++v) {
+    const View& view = views[v];
+    const std::string path = !o.target_path.empty() ? o.target_path : view.target_path;
+    if (!path.empty()) {
+      try {
+        e->targets.push_back(ReadLuminanceImage(path, view.camera.width, view.camera.height));
+      } catch (const ImageError& err) {
+        throw InputError(err.what());
+      }
+      continue;
+    }
+    if (!e->truth) {
+      throw InputError(e->setup.scene.path + ": view '" + view.name +
+                       "' has no target: give --target, a \"target\" in the scene, or --truth");
+    }
+    e->targets.push_back(RenderedTarget(o, scene_text, int(v), e));
+  }
+}
+
+// What cannot change decides the effects: the fixed parameters, and a kappa
+// of 0 in the start or the truth (fibres without medulla). The pilot render
+// runs at the start.
+KnownParams KnownAtStart(const Experiment& e) {
+  KnownParams known;
+  known.values = e.init;
+  for (int i : e.fixed) known.known[i] = true;
+  if (e.init.kappa() == 0.0 || (e.truth && e.truth->kappa() == 0.0)) {
+    known.known[kKappa] = true;
+    known.values[kKappa] = 0.0;
+  }
+  return known;
+}
+
+// Parameters that no simulated effect shows are frozen at their start (kappa
+// at 0 without the medulla).
+void FreezeUnshown(Experiment* e) {
+  if (!e->setup.effects.medulla) e->init[kKappa] = 0.0;
+  const std::array<bool, kNumFurParams> shown =
+      ParametersShown(e->setup.effects.lobes, e->setup.effects.medulla);
+  for (int i = 0; i < kNumFurParams; ++i) {
+    if (shown[i] || IsFixed(e->fixed, i)) continue;
+    e->frozen_by_effects.push_back(i);
+  }
+  e->fixed.insert(e->fixed.end(), e->frozen_by_effects.begin(), e->frozen_by_effects.end());
+  std::sort(e->fixed.begin(), e->fixed.end());
+}
+
+}  // namespace
+
+std::vector<std::string> Experiment::ViewNames() const {
+  std::vector<std::string> names;
+  for (const View& view : setup.scene.views) names.push_back(view.name);
+  return names;
+}
+
+std::string Experiment::DescribePixel(const PixelRef& px) const {
+  return "view '" + setup.scene.views[px.view].name + "' pixel (" + std::to_string(px.x) + ", " +
+         std::to_string(px.y) + ")";
+}
+
+size_t Experiment::NumPixels() const {
+  size_t n = 0;
+  for (const Image& t : targets) n += t.pixels.size();
+  return n;
+}
+
+std::string DefaultScenePath() {
+  return (fs::path(HAIRCERES_SOURCE_DIR) / "data" / "scenes" / "default.json").string();
+}
+
+Experiment SetUpExperiment(const ExperimentOptions& o) {
+  Experiment e;
+  e.is_default = o.scene_path.empty();
+  const std::string scene_path = e.is_default ? DefaultScenePath() : o.scene_path;
+  if (!o.truth_path.empty()) e.truth = LoadFurParams(o.truth_path);
+  else if (e.is_default) e.truth = SeedTruth();
+  e.init = !o.init_path.empty() ? LoadFurParams(o.init_path) : SeedInitial();
+  e.fixed = ParseFixedParameters(o.fix);
+  // The medulla profiles cover the range the bounds and the fixed parameters can reach.
+  e.setup = SetUpScene(scene_path, o.threads, ReachableMedullaRange(e.init, e.fixed), KnownAtStart(e));
+  e.setup.config.defensive_fraction = o.defensive_fraction;
+  FreezeUnshown(&e);
+  for (size_t v = 0; v < e.setup.scene.views.size(); ++v) {
+    e.tracers.push_back(std::make_unique<PathTracer>(*e.setup.fibers, e.setup.scene.views[v], int(v),
+                                                     e.setup.scene.background, e.setup.config,
+                                                     e.setup.render_settings));
+  }
+  LoadTargets(o, &e);
+  e.pool = CoveredPixels(e);
+  if (e.pool.empty()) throw InputError(scene_path + ": the groom covers no pixel of any view");
+  return e;
+}
+
+PathRecords TracePixels(const Experiment& e, const std::vector<PixelRef>& pixels, const FurParams<double>& p,
+                        int spp, uint64_t seed) {
+  PathRecords records(pixels.size());
+  tbb::task_arena arena(e.setup.threads);
+  arena.execute([&] {
+    tbb::parallel_for(size_t(0), pixels.size(), [&](size_t k) {
+      auto record = std::make_shared<PathRecord>();
+      RenderCounters counters;
+      const PixelRef& px = pixels[k];
+      e.tracers[px.view]->TracePixel(px.x, px.y, p, spp, HashSeed(seed, {k}), record.get(), &counters);
+      records[k] = std::move(record);
+    });
+  });
+  return records;
+}
+
+Image RenderViewAt(const Experiment& e, int view, const FurParams<double>& p, int spp, uint64_t seed,
+                   const char* what, EffectEnergy* energy) {
+  ImageRenderOptions options;
+  options.spp = spp;
+  options.seed = seed;
+  options.threads = e.setup.threads;
+  const std::string name = e.setup.scene.views[view].name;
+  options.progress = PercentProgress(std::string(what) + " " + name + " (" + std::to_string(spp) + " spp)", 10);
+  options.cancelled = Interrupted;
+  ImageRenderResult r = RenderViewImage(*e.tracers[view], p, e.setup.config, options);
+  if (r.cancelled) {
+    std::fprintf(stderr, "\r%s %s (%d spp): interrupted\n", what, name.c_str(), spp);
+    throw Interruption(std::string(what) + " render interrupted");
+  }
+  std::fprintf(stderr, "\r%s %s (%d spp): done in %.1f s\n", what, name.c_str(), spp, r.trace_seconds);
+  if (r.num_non_finite > 0) throw NonFiniteRender(std::string(what) + " render, " + r.NonFiniteMessage(name));
+  if (energy) energy->Add(r.energy);
+  return std::move(r.radiance);
+}
+
+}  // namespace hairceres

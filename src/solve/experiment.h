@@ -1,0 +1,68 @@
+// Everything an estimate works on: the scene with its simulated effects, one
+// path tracer per view, the target images, the pool of pixels the groom
+// covers, the start, the truth (if known) and the parameters held fixed.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "cost/pixel_sampling.h"
+#include "render/image_io.h"
+#include "render/path_record.h"
+#include "render/path_tracer.h"
+#include "render/scene_setup.h"
+#include "solve/options.h"
+
+namespace hairceres {
+
+struct Experiment {
+  SceneSetup setup;
+  std::vector<std::unique_ptr<PathTracer>> tracers;
+  std::vector<Image> targets;
+  std::vector<PixelRef> pool;
+  std::optional<FurParams<double>> truth;
+  FurParams<double> init;
+  std::vector<int> fixed;              // --fix and frozen_by_effects, sorted
+  std::vector<int> frozen_by_effects;  // shown by no simulated effect
+  bool is_default = false;
+  std::string target_cache_note;       // where the rendered target came from
+
+  std::vector<std::string> ViewNames() const;
+  // "view 'front' pixel (12, 30)".
+  std::string DescribePixel(const PixelRef& pixel) const;
+  // Pixels of all views together.
+  size_t NumPixels() const;
+};
+
+// The built-in default experiment's scene file (data/scenes/default.json).
+std::string DefaultScenePath();
+
+// Loads the scene, resolves its effects at the start, loads or renders the
+// targets and finds the covered pixels. Throws InputError (and the scene,
+// groom, parameter and image errors) naming the file; Interruption on Ctrl-C
+// during a target render.
+Experiment SetUpExperiment(const ExperimentOptions& options);
+
+// Traces `spp` paths of each pixel at p, in parallel; deterministic for a
+// seed, each draw with its own stream (a pixel drawn twice is traced twice).
+using PathRecords = std::vector<std::shared_ptr<const PathRecord>>;
+PathRecords TracePixels(const Experiment& e, const std::vector<PixelRef>& pixels,
+                        const FurParams<double>& p, int spp, uint64_t seed);
+
+// A render with a non-finite pixel: reported with its coordinates, never
+// written or averaged over.
+class NonFiniteRender : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Renders one view at p with progress on stderr (`what` names the render);
+// adds its energy by effect to `energy` if given. Throws Interruption on
+// Ctrl-C and NonFiniteRender for a non-finite pixel.
+Image RenderViewAt(const Experiment& e, int view, const FurParams<double>& p, int spp, uint64_t seed,
+                   const char* what, EffectEnergy* energy = nullptr);
+
+}  // namespace hairceres

@@ -1,0 +1,54 @@
+// Levenberg-Marquardt on stochastic pixel subsets. Each outer iteration draws
+// a subset, traces its paths once at the current estimate x_k and lets Ceres'
+// LM, within the bounds and a box around x_k, minimise the replayed
+// residuals; the estimate is the mean of the last third of the outer iterates,
+// which averages out the subsets' noise.
+//
+// Fitting replayed paths to the target would also fit their noise (E[(t -
+// I_A(x))^2] = (t - I(x))^2 + Var I_A(x), and Var depends on x), so each pixel
+// gets two independent path sets traced at x_k: value paths V, which give only
+// I_V(x_k), and variation paths A, which LM replays:
+//   r(x) = t - I_V(x_k) - (I_A(x) - I_A(x_k)).
+// Its gradient at x_k is unbiased, so the truth is a fixed point of the outer
+// iteration; the noise of I_A(x) - I_A(x_k) vanishes at x_k and acts only as a
+// trust region. docs/estimator.md has the measurements behind each setting.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "cost/pixel_sampling.h"
+#include "render/rng.h"
+#include "solve/experiment.h"
+#include "solve/options.h"
+#include "solve/solve_result.h"
+
+namespace hairceres {
+
+SolveResult SolveLm(const Experiment& e, const LmOptions& options, uint64_t seed, double time_budget);
+
+// One outer iteration k from x: draws the subset from `sampler` with `rng`,
+// traces, solves. `step` is x when no step was taken.
+struct LmOuterStep {
+  FurParams<double> step;
+  bool finite = true;            // false: the step was non-finite and is rejected
+  double loss = 0.0;             // the subset's variance-corrected relative error at x
+  double trace_seconds = 0.0;
+  double solve_seconds = 0.0;
+};
+LmOuterStep LmOuterIteration(const Experiment& e, const LmOptions& options, const PixelSampler& sampler,
+                             Rng& rng, uint64_t seed, int k, const FurParams<double>& x,
+                             std::vector<std::string>* notes);
+
+// The stopping rule: the iterates scatter around the solution with the
+// subsets' noise, so LM stops when the means of the last two windows of
+// `window` iterates agree to `tolerance` of every free parameter's range.
+bool TailHasSettled(const std::vector<FurParams<double>>& iterates, const std::vector<int>& fixed, int window,
+                    double tolerance);
+
+// The mean of the last third of the iterates (at least one), clamped to the
+// bounds; fixed parameters keep init's values bit for bit; init if none.
+FurParams<double> TailAverage(const std::vector<FurParams<double>>& iterates, const FurParams<double>& init,
+                              const std::vector<int>& fixed);
+
+}  // namespace hairceres

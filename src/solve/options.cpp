@@ -1,0 +1,23 @@
+#include "solve/options.h"
+
+namespace hairceres {
+
+std::string_view SolverName(Solver solver) { return solver == Solver::kAdam ? "adam" : "lm"; }
+
+std::optional<Solver> SolverFromName(std::string_view name) {
+  if (name == "lm") return Solver::kLm;
+  if (name == "adam") return Solver::kAdam;
+  return std::nullopt;
+}
+
+std::string_view PixelSamplingName(PixelSampling sampling) {
+  return sampling == PixelSampling::kBalanced ? "balanced" : "uniform";
+}
+
+std::optional<PixelSampling> PixelSamplingFromName(std::string_view name) {
+  if (name == "uniform") return PixelSampling::kUniform;
+  if (name == "balanced") return PixelSampling::kBalanced;
+  return std::nullopt;
+}
+
+}  // namespace hairceres

@@ -1,0 +1,58 @@
+#include "solve/probe.h"
+
+#include <cmath>
+#include <limits>
+
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "cost/image_metric.h"
+#include "cost/pixel_sampling.h"
+#include "render/rng.h"
+#include "solve/interrupt.h"
+
+namespace hairceres {
+
+double ProbeLoss(const std::vector<double>& targets, const std::vector<double>& first,
+                 const std::vector<double>& second, double covered_fraction) {
+  double sum = 0.0;
+  int used = 0;
+  for (size_t j = 0; j < targets.size(); ++j) {
+    const double t = targets[j];
+    const double term = (t - first[j]) * (t - second[j]) * RelativeWeight(t);
+    if (!std::isfinite(term)) continue;
+    sum += term;
+    ++used;
+  }
+  return used > 0 ? covered_fraction * sum / used : std::numeric_limits<double>::quiet_NaN();
+}
+
+std::vector<double> ProbeLosses(const Experiment& e, const std::vector<FurParams<double>>& points,
+                                const ProbeOptions& probe) {
+  const PixelSampler sampler(e.pool, PixelSampling::kUniform);
+  Rng rng(HashSeed(probe.seed, {0x41}));
+  std::vector<PixelRef> pixels;
+  std::vector<double> targets;
+  for (const SampledPixel& s : sampler.Draw(probe.pixels, rng)) {
+    pixels.push_back(sampler.pixel(s.index));
+    targets.push_back(pixels.back().target);
+  }
+  const double covered_fraction = double(e.pool.size()) / double(e.NumPixels());
+  std::vector<double> losses, first(pixels.size()), second(pixels.size());
+  tbb::task_arena arena(e.setup.threads);
+  for (const FurParams<double>& p : points) {
+    if (Interrupted()) throw Interruption("probe interrupted");
+    const PathRecords a = TracePixels(e, pixels, p, probe.spp, HashSeed(probe.seed, {0x42}));
+    const PathRecords b = TracePixels(e, pixels, p, probe.spp, HashSeed(probe.seed, {0x43}));
+    arena.execute([&] {
+      tbb::parallel_for(size_t(0), pixels.size(), [&](size_t j) {
+        first[j] = ReplayPath(*a[j], p, e.setup.config);
+        second[j] = ReplayPath(*b[j], p, e.setup.config);
+      });
+    });
+    losses.push_back(ProbeLoss(targets, first, second, covered_fraction));
+  }
+  return losses;
+}
+
+}  // namespace hairceres

@@ -1,0 +1,180 @@
+#include "solve/run_record.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+
+#include "cost/parameter_block.h"
+#include "solve/output_files.h"
+
+namespace hairceres {
+namespace {
+
+using json = nlohmann::json;
+
+json OptionalJson(const std::optional<double>& v) { return v && std::isfinite(*v) ? json(*v) : json(nullptr); }
+
+std::optional<double> OptionalNumber(const json& j, const char* key) {
+  return j.contains(key) && j[key].is_number() ? std::optional<double>(j[key].get<double>()) : std::nullopt;
+}
+
+std::string ReadFile(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path.string() + ": missing");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::vector<std::string> Names(const json& j) {
+  return j.is_array() ? j.get<std::vector<std::string>>() : std::vector<std::string>{};
+}
+
+}  // namespace
+
+std::vector<std::string> RunRecord::NotEstimated() const {
+  std::vector<std::string> names = fixed;
+  names.insert(names.end(), frozen_by_effects.begin(), frozen_by_effects.end());
+  return names;
+}
+
+std::optional<double> RunRecord::ParamRmsError() const {
+  if (!truth) return std::nullopt;
+  const std::vector<std::string> skip = NotEstimated();
+  double sum = 0.0;
+  int n = 0;
+  for (int i = 0; i < kNumFurParams; ++i) {
+    if (std::find(skip.begin(), skip.end(), std::string(kFurParamNames[i])) != skip.end()) continue;
+    const double d = (params[i] - (*truth)[i]) / kFurParamBounds[i].range();
+    sum += d * d;
+    ++n;
+  }
+  return n > 0 ? std::sqrt(sum / n) : 0.0;
+}
+
+std::string RunRecord::scene() const { return settings.value("scene", std::string()); }
+
+json RunRecordToJson(const RunRecord& r) {
+  json uncertainty = json::object();
+  for (int i = 0; i < kNumFurParams; ++i) uncertainty[std::string(kFurParamNames[i])] = OptionalJson(r.uncertainty[i]);
+  json j = {{"solver", std::string(SolverName(r.solver))},
+            {"params", FurParamsToJson(r.params)},
+            {"init", FurParamsToJson(r.init)},
+            {"truth", r.truth ? FurParamsToJson(*r.truth) : json(nullptr)},
+            {"uncertainty", uncertainty},
+            {"image_rel_mse", OptionalJson(r.image_rel_mse)},
+            {"init_image_rel_mse", OptionalJson(r.init_image_rel_mse)},
+            {"error_map_max", OptionalJson(r.error_map_max)},
+            {"wall_seconds", r.wall_seconds},
+            {"iterations", r.iterations},
+            {"interrupted", r.interrupted},
+            {"history", "history.csv"}};
+  j["settings"] = r.settings;
+  j["settings"]["fixed"] = r.fixed;
+  j["effects"] = r.effects;
+  j["frozen_by_effects"] = r.frozen_by_effects;
+  j["undetermined"] = r.undetermined;
+  if (!r.notes.empty()) j["notes"] = r.notes;
+  return j;
+}
+
+RunRecord RunRecordFromJson(const json& j, const std::string& source) {
+  try {
+    RunRecord r;
+    const std::optional<Solver> solver = SolverFromName(j.at("solver").get<std::string>());
+    if (!solver) throw std::runtime_error("unknown solver");
+    r.solver = *solver;
+    r.params = FurParamsFromJson(j.at("params"), source + " params");
+    r.init = FurParamsFromJson(j.at("init"), source + " init");
+    if (j.at("truth").is_object()) r.truth = FurParamsFromJson(j["truth"], source + " truth");
+    for (int i = 0; i < kNumFurParams; ++i) {
+      r.uncertainty[i] = OptionalNumber(j.at("uncertainty"), kFurParamNames[i].data());
+    }
+    r.image_rel_mse = OptionalNumber(j, "image_rel_mse");
+    r.init_image_rel_mse = OptionalNumber(j, "init_image_rel_mse");
+    r.error_map_max = OptionalNumber(j, "error_map_max");
+    r.wall_seconds = j.at("wall_seconds").get<double>();
+    r.iterations = j.at("iterations").get<int>();
+    r.interrupted = j.at("interrupted").get<bool>();
+    r.settings = j.at("settings");
+    r.fixed = Names(r.settings.value("fixed", json::array()));
+    r.settings.erase("fixed");
+    r.effects = j.value("effects", json(nullptr));
+    r.frozen_by_effects = Names(j.value("frozen_by_effects", json::array()));
+    r.undetermined = Names(j.value("undetermined", json::array()));
+    r.notes = Names(j.value("notes", json::array()));
+    return r;
+  } catch (const json::exception& e) {
+    throw std::runtime_error(source + ": " + e.what());
+  }
+}
+
+std::string HistoryCsv(const std::vector<HistoryRow>& history) {
+  std::ostringstream csv;
+  // Full precision, so that frozen parameters read back bit-identical.
+  csv << std::setprecision(17) << "seconds,loss";
+  for (auto name : kFurParamNames) csv << "," << name;
+  csv << "\n";
+  for (const HistoryRow& row : history) {
+    csv << row.seconds << "," << row.loss;
+    for (double v : row.params.v) csv << "," << v;
+    csv << "\n";
+  }
+  return csv.str();
+}
+
+std::vector<HistoryRow> ParseHistoryCsv(const std::string& text, const std::string& source) {
+  std::vector<HistoryRow> history;
+  std::istringstream in(text);
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::vector<double> cells;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) cells.push_back(std::strtod(cell.c_str(), nullptr));
+    if (cells.size() != 2 + kNumFurParams) throw std::runtime_error(source + ": malformed row");
+    history.push_back({cells[0], cells[1], FurParams<double>::FromArray(cells.data() + 2)});
+  }
+  return history;
+}
+
+void WriteRunRecord(const std::filesystem::path& folder, const RunRecord& record) {
+  WriteFileAtomically((folder / "history.csv").string(), HistoryCsv(record.history));
+  WriteFileAtomically((folder / "result.json").string(), RunRecordToJson(record).dump(2) + "\n");
+}
+
+RunRecord ReadRunRecord(const std::filesystem::path& folder) {
+  const std::filesystem::path result_path = folder / "result.json";
+  json j;
+  try {
+    j = json::parse(ReadFile(result_path));
+  } catch (const json::exception& e) {
+    throw std::runtime_error(result_path.string() + ": " + e.what());
+  }
+  RunRecord r = RunRecordFromJson(j, result_path.string());
+  const std::filesystem::path history_path = folder / "history.csv";
+  r.history = ParseHistoryCsv(ReadFile(history_path), history_path.string());
+  return r;
+}
+
+FurParams<double> LoadParamsOrResult(const std::string& path) {
+  try {
+    return LoadFurParams(path);
+  } catch (const ParamError&) {
+    std::ifstream in(path, std::ios::binary);
+    std::stringstream text;
+    text << in.rdbuf();
+    const json j = json::parse(text.str(), nullptr, false);
+    if (j.is_object() && j.contains("solver") && j.contains("params")) {
+      return FurParamsFromJson(j["params"], path + " params");
+    }
+    throw;
+  }
+}
+
+}  // namespace hairceres

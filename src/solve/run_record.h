@@ -1,0 +1,63 @@
+// The record of one estimate: result.json and history.csv in its output
+// folder. This is their one writer and one reader; docs/schemas.md lists the
+// keys. Every number a reader may meet is finite or null, never NaN.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "render/fur_params.h"
+#include "solve/options.h"
+#include "solve/solve_result.h"
+
+namespace hairceres {
+
+struct RunRecord {
+  Solver solver = Solver::kLm;
+  FurParams<double> params, init;
+  std::optional<FurParams<double>> truth;
+  std::array<std::optional<double>, kNumFurParams> uncertainty;  // null: fixed or undetermined
+  std::optional<double> image_rel_mse, init_image_rel_mse;      // null: not evaluated
+  std::optional<double> error_map_max;                          // the top of error.png's scale
+  double wall_seconds = 0.0;
+  int iterations = 0;
+  bool interrupted = false;
+  // The settings as run (SettingsJson); "fixed" is the user's --fix.
+  nlohmann::json settings = nlohmann::json::object();
+  std::vector<std::string> fixed;              // --fix, by name
+  nlohmann::json effects;                      // what was simulated (EffectsToJson)
+  std::vector<std::string> frozen_by_effects;  // shown by no simulated effect
+  std::vector<std::string> undetermined;       // free, but the images do not determine them
+  std::vector<std::string> notes;
+  std::vector<HistoryRow> history;
+
+  // --fix and frozen_by_effects together.
+  std::vector<std::string> NotEstimated() const;
+  // The RMS over the free parameters of |estimate - truth| / range; null
+  // without a truth.
+  std::optional<double> ParamRmsError() const;
+  std::string scene() const;
+};
+
+nlohmann::json RunRecordToJson(const RunRecord& record);
+// Throws std::runtime_error naming `source` when a key is missing or malformed.
+RunRecord RunRecordFromJson(const nlohmann::json& j, const std::string& source);
+
+std::string HistoryCsv(const std::vector<HistoryRow>& history);
+std::vector<HistoryRow> ParseHistoryCsv(const std::string& text, const std::string& source);
+
+// result.json and history.csv in `folder`, each written atomically.
+void WriteRunRecord(const std::filesystem::path& folder, const RunRecord& record);
+// Throws std::runtime_error naming the file when either is missing or malformed.
+RunRecord ReadRunRecord(const std::filesystem::path& folder);
+
+// A parameter file, or a result.json (its estimate "params"). Throws
+// ParamError naming the file.
+FurParams<double> LoadParamsOrResult(const std::string& path);
+
+}  // namespace hairceres

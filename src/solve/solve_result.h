@@ -1,0 +1,34 @@
+// What a solver returns: its estimate and the trace of how it got there.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "render/fur_params.h"
+
+namespace hairceres {
+
+// One logged iteration: when it ended (seconds since the solve began), the
+// solver's own loss, and the iterate it started from.
+struct HistoryRow {
+  double seconds = 0.0;
+  double loss = 0.0;
+  FurParams<double> params;
+};
+
+struct SolveResult {
+  FurParams<double> params;
+  std::vector<HistoryRow> history;
+  int iterations = 0;
+  double wall_seconds = 0.0;
+  bool interrupted = false;
+  std::vector<std::string> notes;  // also logged as they happen
+};
+
+// Appends a note and logs it as a warning.
+void AddNote(std::vector<std::string>* notes, std::string note);
+
+// "lm iteration   12  loss 1.2345e-03     30.1 s" on stderr.
+void PrintProgress(const char* solver, int iteration, double loss, double seconds);
+
+}  // namespace hairceres

@@ -1,0 +1,114 @@
+#include "solve/uncertainty.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <ceres/ceres.h>
+#include <ceres/covariance.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "cost/fur_problem.h"
+#include "cost/image_metric.h"
+#include "cost/jacobian_noise.h"
+#include "cost/parameter_block.h"
+#include "cost/pixel_residual.h"
+#include "solve/solve_result.h"
+
+namespace hairceres {
+namespace {
+
+using Jet10 = ceres::Jet<double, kNumFurParams>;
+
+// The covariance of y from `problem`, times the residuals' variance; nothing
+// when Ceres cannot compute it.
+std::optional<std::array<double, kNumFurParams * kNumFurParams>> ScaledCovariance(
+    ceres::Problem* problem, double* y, size_t num_free, int threads) {
+  double cost = 0.0;
+  std::vector<double> residuals;
+  ceres::CRSMatrix jacobian;
+  // With the Jacobian: ceres::Covariance does not survive a non-finite one.
+  if (!problem->Evaluate(ceres::Problem::EvaluateOptions(), &cost, &residuals, nullptr, &jacobian)) {
+    return std::nullopt;
+  }
+  ceres::Covariance::Options cov_options;
+  cov_options.algorithm_type = ceres::DENSE_SVD;
+  cov_options.null_space_rank = -1;
+  cov_options.min_reciprocal_condition_number = 1e-14;
+  cov_options.num_threads = threads;
+  ceres::Covariance covariance(cov_options);
+  std::vector<std::pair<const double*, const double*>> blocks = {{y, y}};
+  if (!covariance.Compute(blocks, problem)) return std::nullopt;
+  std::array<double, kNumFurParams * kNumFurParams> c;
+  covariance.GetCovarianceBlock(y, y, c.data());
+  // Ceres assumes unit residual variance; scale by the residuals' own.
+  const double dof = std::max(1.0, double(residuals.size()) - double(num_free));
+  double rss = 0.0;
+  for (double r : residuals) rss += r * r;
+  for (double& v : c) v *= rss / dof;
+  return c;
+}
+
+// J^T J and its noise from each pixel's paths replayed one by one.
+PixelInformation Information(const Experiment& e, const std::vector<PixelRef>& pixels, const PathRecords& records,
+                             const FurParams<double>& p) {
+  std::vector<PixelInformation> per_pixel(pixels.size());
+  FurParams<Jet10> pj;
+  for (int i = 0; i < kNumFurParams; ++i) pj[i] = Jet10(p[i], i);
+  const BcsdfParams<Jet10> prepared = PrepareBcsdfParams(pj, e.setup.config);
+  tbb::task_arena arena(e.setup.threads);
+  arena.execute([&] {
+    tbb::parallel_for(size_t(0), pixels.size(), [&](size_t j) {
+      std::vector<Jet10> path_values;
+      ReplayPath(*records[j], prepared, nullptr, &path_values);
+      per_pixel[j].AddPixel(path_values, RelativeWeight(pixels[j].level) / double(pixels.size()));
+    });
+  });
+  PixelInformation information;
+  for (const PixelInformation& one : per_pixel) information.Add(one);
+  return information;
+}
+
+}  // namespace
+
+Uncertainty EstimateUncertainty(const Experiment& e, const FurParams<double>& p, int deriv_spp, uint64_t seed,
+                                std::vector<std::string>* notes) {
+  Uncertainty u;
+  const PixelSampler sampler(e.pool, PixelSampling::kUniform);
+  Rng rng(HashSeed(seed, {0x31}));
+  const int count = std::min<int>(2048, int(e.pool.size()) * 4);
+  std::vector<PixelRef> pixels;
+  for (const SampledPixel& s : sampler.Draw(count, rng)) pixels.push_back(sampler.pixel(s.index));
+  const PathRecords records = TracePixels(e, pixels, p, deriv_spp, HashSeed(seed, {0x32}));
+  FurParams<double> y = p;
+  ceres::Problem problem;
+  NonFiniteLog non_finite;
+  for (size_t j = 0; j < pixels.size(); ++j) {
+    const double scale = std::sqrt(RelativeWeight(pixels[j].level) / double(pixels.size()));
+    problem.AddResidualBlock(
+        new PixelResidual(records[j], pixels[j].target, scale, e.setup.config, pixels[j], &non_finite), nullptr,
+        y.v.data());
+  }
+  ConfigureFurParameterBlock(&problem, y.v.data(), e.fixed);
+  const std::vector<int> free = FreeParameters(e.fixed);
+  if (free.empty()) return u;
+  const auto c = ScaledCovariance(&problem, y.v.data(), free.size(), e.setup.threads);
+  if (!c) {
+    // A non-finite pixel makes the covariance fail: say which one.
+    if (non_finite.count() > 0) AddNote(notes, "uncertainty not computed: " + non_finite.Summary(e.ViewNames()));
+    return u;
+  }
+  const std::array<std::optional<double>, kNumFurParams> widen =
+      JacobianNoiseFactors(Information(e, pixels, records, p), e.fixed);
+  for (int i : free) {
+    const double var = (*c)[i * kNumFurParams + i];
+    if (!(var >= 0.0) || !std::isfinite(var) || !widen[i]) {
+      u.undetermined.push_back(std::string(kFurParamNames[i]));
+      continue;
+    }
+    u.sd[i] = std::sqrt(var) * *widen[i];
+  }
+  return u;
+}
+
+}  // namespace hairceres

@@ -1,0 +1,235 @@
+// The solver library's pieces on known inputs: the stopping rule and the tail
+// average, Adam's step, the probe loss, the Pareto front, trajectories, the
+// run record's round trip and the target cache's key.
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+
+#include <gtest/gtest.h>
+
+#include "cost/parameter_block.h"
+#include "report/pareto.h"
+#include "report/trajectory.h"
+#include "solve/adam.h"
+#include "solve/lm.h"
+#include "solve/probe.h"
+#include "solve/run_record.h"
+#include "solve/target_cache.h"
+#include "test_support.h"
+
+namespace hairceres {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Iterates that step by `step` of each range per iterate from the seed's start.
+std::vector<FurParams<double>> Drifting(int n, double step) {
+  std::vector<FurParams<double>> iterates;
+  FurParams<double> x = SeedInitial();
+  for (int k = 0; k < n; ++k) {
+    for (int i = 0; i < kNumFurParams; ++i) x[i] += step * kFurParamBounds[i].range();
+    iterates.push_back(x);
+  }
+  return iterates;
+}
+
+TEST(StoppingRule, SettlesWhenTheLastTwoWindowsAgree) {
+  // The windows' means differ by window * step of each range.
+  EXPECT_TRUE(TailHasSettled(Drifting(12, 0.0008), {}, 6, 0.005));   // 0.0048 < 0.005
+  EXPECT_FALSE(TailHasSettled(Drifting(12, 0.0009), {}, 6, 0.005));  // 0.0054 > 0.005
+  EXPECT_FALSE(TailHasSettled(Drifting(11, 0.0), {}, 6, 0.005));     // not two windows yet
+  EXPECT_FALSE(TailHasSettled(Drifting(12, 0.0), {}, 0, 0.005));     // window 0: never
+}
+
+TEST(StoppingRule, FixedParametersDoNotCount) {
+  std::vector<FurParams<double>> iterates = Drifting(12, 0.0);
+  for (size_t k = 0; k < iterates.size(); ++k) iterates[k][kKappa] = 0.01 * double(k);
+  EXPECT_FALSE(TailHasSettled(iterates, {}, 6, 0.005));
+  EXPECT_TRUE(TailHasSettled(iterates, {kKappa}, 6, 0.005));
+}
+
+TEST(TailAverage, MeansTheLastThirdAndKeepsFixedParameters) {
+  const FurParams<double> init = SeedInitial();
+  std::vector<FurParams<double>> iterates(9, init);
+  for (int k = 0; k < 9; ++k) {
+    iterates[k][kEta] = 1.1 + 0.01 * k;
+    iterates[k][kG] = 0.9;  // drifted, but fixed below
+  }
+  const FurParams<double> mean = TailAverage(iterates, init, {kG});
+  EXPECT_DOUBLE_EQ(mean[kEta], 1.1 + 0.01 * 7);  // iterates 6, 7, 8
+  EXPECT_EQ(mean[kG], init[kG]);
+  EXPECT_EQ(TailAverage({}, init, {}).v, init.v);
+  // Clamped to the bounds.
+  std::vector<FurParams<double>> outside(1, init);
+  outside[0][kAlpha] = 11.0;
+  EXPECT_EQ(TailAverage(outside, init, {})[kAlpha], kFurParamBounds[kAlpha].upper);
+}
+
+TEST(AdamStep, FirstStepMovesEachFreeParameterByTheRateOfItsRange) {
+  // Bias-corrected, the first step is -lr * range * sign(g) (to 1e-8).
+  FurParams<double> x = SeedInitial();
+  const FurParams<double> start = x;
+  std::array<double, kNumFurParams> grad{};
+  for (int i = 0; i < kNumFurParams; ++i) grad[i] = (i % 2 ? 1.0 : -1.0) * (1.0 + i);
+  AdamMoments moments;
+  moments.Step(grad, 0, 0.01, {kKappa}, &x);
+  for (int i = 0; i < kNumFurParams; ++i) {
+    const double expected = i == kKappa ? 0.0 : -0.01 * kFurParamBounds[i].range() * (grad[i] > 0 ? 1.0 : -1.0);
+    const double moved = std::clamp(start[i] + expected, kFurParamBounds[i].lower, kFurParamBounds[i].upper);
+    EXPECT_NEAR(x[i], moved, 1e-8 * kFurParamBounds[i].range()) << kFurParamNames[i];
+  }
+  EXPECT_EQ(x[kKappa], start[kKappa]);
+}
+
+TEST(AdamStep, ASteadyGradientKeepsTheStepAndASignFlipShrinksIt) {
+  FurParams<double> x = SeedInitial();
+  AdamMoments steady, flipping;
+  FurParams<double> y = x;
+  std::array<double, kNumFurParams> g{};
+  g.fill(1.0);
+  for (int t = 0; t < 3; ++t) steady.Step(g, t, 0.001, {}, &x);
+  EXPECT_NEAR(SeedInitial()[kEta] - x[kEta], 3 * 0.001 * kFurParamBounds[kEta].range(), 1e-9);
+  for (int t = 0; t < 3; ++t) {
+    g.fill(t % 2 ? -1.0 : 1.0);
+    flipping.Step(g, t, 0.001, {}, &y);
+  }
+  EXPECT_LT(std::abs(SeedInitial()[kEta] - y[kEta]), 1.5 * 0.001 * kFurParamBounds[kEta].range());
+}
+
+TEST(AdamStep, TheRateDecaysAsConfigured) {
+  AdamOptions o;
+  o.lr = 0.02;
+  o.lr_decay_steps = 25;
+  EXPECT_DOUBLE_EQ(AdamLearningRate(o, 0), 0.02);
+  EXPECT_DOUBLE_EQ(AdamLearningRate(o, 25), 0.01);
+  o.lr_decay_steps = 0;
+  EXPECT_DOUBLE_EQ(AdamLearningRate(o, 1000), 0.02);
+}
+
+TEST(ProbeLoss, IsTheCoveredFractionOfTheMeanCrossTerm) {
+  const std::vector<double> t = {0.0, 1.0, 2.0};
+  const std::vector<double> a = {0.1, 1.5, 2.0}, b = {0.3, 0.5, 1.0};
+  // (t - a)(t - b) / (t^2 + 0.01): 0.03 / 0.01, -0.25 / 1.01, 0.
+  const double expected = 0.5 * (3.0 - 0.25 / 1.01 + 0.0) / 3.0;
+  EXPECT_NEAR(ProbeLoss(t, a, b, 0.5), expected, 1e-12);
+  // Identical estimates give the squared error; a non-finite pixel is left out.
+  EXPECT_NEAR(ProbeLoss({1.0}, {1.1}, {1.1}, 1.0), 0.01 / 1.01, 1e-12);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_NEAR(ProbeLoss({1.0, 1.0}, {1.1, nan}, {1.1, 1.0}, 1.0), 0.01 / 1.01, 1e-12);
+  EXPECT_TRUE(std::isnan(ProbeLoss({1.0}, {nan}, {1.0}, 1.0)));
+}
+
+TEST(ParetoFront, KeepsThePointsNoOtherBeatsInBoth) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<double> cost = {3, 1, 2, 4, 2, nan, 5};
+  const std::vector<double> error = {0.5, 1.0, 0.8, 0.5, 0.9, 0.1, 0.2};
+  EXPECT_EQ(ParetoFront(cost, error), (std::vector<size_t>{1, 2, 0, 6}));
+  EXPECT_TRUE(ParetoFront({}, {}).empty());
+}
+
+TEST(Trajectory, StartsAtTheInitialValuesAndEndsAtTheResult) {
+  RunRecord run;
+  run.init = SeedInitial();
+  run.params = SeedTruth();
+  run.wall_seconds = 9.0;
+  for (int k = 0; k < 3; ++k) {
+    FurParams<double> p = SeedInitial();
+    p[kEta] = 1.3 + 0.1 * k;
+    run.history.push_back({2.0 * (k + 1), 0.0, p});
+  }
+  const Trajectory t = TrajectoryOf(run);
+  EXPECT_EQ(t.seconds, (std::vector<double>{0.0, 2.0, 4.0, 9.0}));
+  ASSERT_EQ(t.params.size(), 4u);
+  EXPECT_EQ(t.params[0].v, run.init.v);
+  EXPECT_DOUBLE_EQ(t.params[1][kEta], 1.4);  // the iterate logged by the next row
+  EXPECT_EQ(t.params[3].v, run.params.v);
+  Trajectory probed = t;
+  probed.loss = {0.5, 0.2, 0.05, 0.1};
+  EXPECT_EQ(TimeToLoss(probed, 0.2), 2.0);
+  EXPECT_EQ(TimeToLoss(probed, 0.1), 4.0);
+  EXPECT_FALSE(TimeToLoss(probed, 0.01));
+  EXPECT_EQ(Thinned(t, 40).seconds, t.seconds);
+}
+
+class RunRecordTest : public testing::TempDirTest {};
+
+TEST_F(RunRecordTest, WritesAndReadsBackEveryField) {
+  RunRecord r;
+  r.solver = Solver::kAdam;
+  r.params = SeedTruth();
+  r.init = SeedInitial();
+  r.truth = SeedTruth();
+  r.uncertainty[kEta] = 0.01;
+  r.image_rel_mse = 0.004;
+  r.wall_seconds = 12.5;
+  r.iterations = 3;
+  r.settings = {{"scene", "s.json"}, {"eval_spp", 16}};
+  r.fixed = {"g"};
+  r.frozen_by_effects = {"sigma_m_a"};
+  r.undetermined = {"kappa"};
+  r.notes = {"a note"};
+  r.history = {{1.0 / 3.0, 0.5, SeedInitial()}, {2.0, 0.25, SeedTruth()}};
+  r.history[0].params[kEta] = 1.0 / 7.0 + 1.0;
+  WriteRunRecord(dir_, r);
+  const RunRecord back = ReadRunRecord(dir_);
+  EXPECT_EQ(back.solver, Solver::kAdam);
+  EXPECT_EQ(back.params.v, r.params.v);
+  EXPECT_EQ(back.init.v, r.init.v);
+  ASSERT_TRUE(back.truth);
+  EXPECT_EQ(back.uncertainty[kEta], 0.01);
+  EXPECT_FALSE(back.uncertainty[kAlpha]);
+  EXPECT_EQ(back.image_rel_mse, 0.004);
+  EXPECT_FALSE(back.init_image_rel_mse);
+  EXPECT_EQ(back.scene(), "s.json");
+  EXPECT_EQ(back.NotEstimated(), (std::vector<std::string>{"g", "sigma_m_a"}));
+  EXPECT_EQ(back.undetermined, r.undetermined);
+  EXPECT_EQ(back.notes, r.notes);
+  ASSERT_EQ(back.history.size(), 2u);
+  EXPECT_EQ(back.history[0].seconds, r.history[0].seconds);  // bit for bit
+  EXPECT_EQ(back.history[0].params.v, r.history[0].params.v);
+  EXPECT_EQ(back.ParamRmsError(), 0.0);
+  // A result.json serves where a parameter file is asked for.
+  EXPECT_EQ(LoadParamsOrResult((dir_ / "result.json").string()).v, r.params.v);
+}
+
+TEST_F(RunRecordTest, NonFiniteFiguresAreWrittenAsNullAndAMissingFileIsNamed) {
+  RunRecord r;
+  r.image_rel_mse = std::numeric_limits<double>::quiet_NaN();
+  WriteRunRecord(dir_, r);
+  EXPECT_EQ(testing::ReadText((dir_ / "result.json").string()).find("NaN"), std::string::npos);
+  EXPECT_FALSE(ReadRunRecord(dir_).image_rel_mse);
+  fs::remove(dir_ / "history.csv");
+  try {
+    ReadRunRecord(dir_);
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("history.csv"), std::string::npos) << e.what();
+  }
+}
+
+TEST(TargetKey, ChangesWithEverythingThatChangesTheTarget) {
+  TargetKey key;
+  key.scene_text = "{}";
+  key.spp = 64;
+  key.seed = 7;
+  key.effects = "R TT";
+  key.defensive = 0.1;
+  key.truth = SeedTruth();
+  const TargetCache cache("/nonexistent");
+  const fs::path path = cache.PathOf(key);
+  EXPECT_EQ(cache.PathOf(key), path);
+  EXPECT_EQ(key.Text().rfind(TargetKey::kVersion, 0), 0u);
+  std::vector<TargetKey> changed(6, key);
+  changed[0].scene_text = "{ }";
+  changed[1].view = 1;
+  changed[2].spp = 65;
+  changed[3].effects = "R";
+  changed[4].defensive = 0.0;
+  changed[5].truth[kG] += 1e-12;
+  for (const TargetKey& k : changed) EXPECT_NE(cache.PathOf(k), path) << k.Text();
+  EXPECT_FALSE(cache.Load(key, 4, 4));
+}
+
+}  // namespace
+}  // namespace hairceres
