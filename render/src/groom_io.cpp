@@ -32,7 +32,7 @@
 // rejected. Strands with zero segments (a single point) cannot be drawn as
 // fibers and are dropped with a warning.
 //
-// The TressFX .tfx layout is documented in /work/shared/data/hair/README.md:
+// The TressFX .tfx layout (as the shared grooms' README documents it):
 // a 160-byte header {float version; uint32 numHairStrands,
 // numVerticesPerStrand, offsetVertexPosition, offsetStrandUV, offsetVertexUV,
 // offsetStrandThickness, offsetVertexColor; uint32 reserved[32]} and

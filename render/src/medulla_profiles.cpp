@@ -394,7 +394,7 @@ double MedullaProfiles::Coordinate(MedullaAxis axis, double x) const {
 }
 
 double MedullaProfiles::CMzCentreStrength(double s, double g) {
-  // Measured (see the header): centring helps where the profile has a narrow
+  // Chosen by measurement (docs/model.md): centring helps where the profile has a narrow
   // peak that moves with z_e and hurts broad profiles near |z_e| -> 1.
   if (g >= 0.75 && s * (1.0 - g) <= 0.25) return 1.0;
   if (g <= -0.75 && (g <= -0.85 || s * (1.0 + g) <= 0.5)) return -1.0;

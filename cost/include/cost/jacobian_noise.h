@@ -5,10 +5,11 @@
 // noise of covariance C_j = Cov(one path's derivative) / N. The normal matrix
 // sum_j w_j J_j J_j^T of a set of pixels then overstates the information of
 // their noise-free derivatives, sum_j w_j E[J_j] E[J_j]^T, by C = sum_j w_j C_j
-// (errors in variables). On the default experiment (128 pixels x 256 paths)
-// C takes 0-100% of J^T J along its eigen-directions, which made Ceres'
-// covariance 10-40 times too confident for kappa and the medulla. The paths'
-// own spread estimates C without bias.
+// (errors in variables). On the default experiment C is a large share of
+// J^T J along its weak directions, so Ceres' covariance alone was far too
+// confident for kappa and the medulla
+// (docs/experiments/2026-12-14-uncertainty.md). The paths' own spread
+// estimates C without bias.
 #pragma once
 
 #include <array>

@@ -1,7 +1,7 @@
 // Yan's double-cylinder fur BCSDF (near-field in h), one templated evaluation
 // path for values (T = double) and the ten partial derivatives
 // (T = ceres::Jet<double, N>). The formulas as implemented and where they depart
-// from ../shared/spec/fur-model.md are in render/MODEL.md.
+// from ../shared/spec/fur-model.md are in docs/model.md.
 #pragma once
 
 #include <array>
@@ -38,15 +38,13 @@ struct BcsdfQuery {
 // "no medulla" effect.
 //
 // Defensive sampling: where the scattered lobes are simulated, this fraction
-// of sampled directions is drawn uniformly over the sphere. Paths are
-// replayed at other parameters, and a larger kappa gives a vertex traced
-// outside the medulla (or at its edge, where the scattered lobes are picked
-// rarely) broad scattered lobes that the lobe samplers almost never reach:
-// without it such replays miss most of that light, so a replay underestimated
-// the brightening of a larger kappa by ~19% and LM drifted to large kappa
-// (README, *Defensive sampling*). It costs at most a factor 1 / (1 - fraction)
-// in any sample's weight. Without the medulla no lobe appears where there was
-// none, and there it made the medulla-free test recovery worse: it is off.
+// of sampled directions is drawn uniformly over the sphere, so that paths
+// replayed at a larger kappa still reach the broad scattered lobes of
+// vertices that it newly puts inside the medulla; without it replays
+// underestimated that brightening and LM drifted to large kappa
+// (docs/experiments/2026-12-15-defensive-sampling.md). It costs at most a
+// factor 1 / (1 - fraction) in any sample's weight. Off without the medulla,
+// where no lobe can appear that the samplers did not reach.
 inline constexpr double kDefaultDefensiveFraction = 0.1;
 
 struct BcsdfConfig {
@@ -206,7 +204,7 @@ BcsdfParams<T> PrepareBcsdfParams(const FurParams<T>& p, const BcsdfConfig& conf
 
 // Internal (refracted) z-component of the tilted entry propagation direction,
 // CMz's z_e = -sin(theta_i - alpha) / eta. The exit is not tilted (see
-// MODEL.md): theta_o -> theta_o - alpha does not map the sphere onto itself,
+// docs/model.md): theta_o -> theta_o - alpha does not map the sphere onto itself,
 // and M_s would lose its normalisation by O(alpha); its z_s is
 // sin(theta_o) / eta.
 template <typename T>

@@ -2,7 +2,8 @@
 // against what is known of the parameters and, for what is left "auto", a
 // short pilot render that measures each effect's share of the image energy.
 //
-// What "auto" decides (thresholds chosen by measurement, render/MODEL.md):
+// What "auto" decides (thresholds chosen by measurement,
+// docs/experiments/2026-12-14-effects.md):
 //   medulla      off if kappa is known to be 0 (a fixed kappa of 0, a render's
 //                parameters) or if no lobe that crosses the medulla is on
 //                (only R); else on.

@@ -1,48 +1,20 @@
 // Ray queries against a groom, on top of Embree 3 curve geometry.
 //
-// CURVE TYPE: round linear (RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE: cones
+// Curve type: round linear (RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE: cones
 // joined by spheres, i.e. the radius-r tube around the polyline), chosen by
-// tests/bench_fiber_scene.cpp on the 11,400-strand Sintel groom (171k
-// segments, r = 30 um in metres), Embree 3.13.5, 2 vCPUs with AVX-512. The
-// machine was shared (load 1-3.5), so these are the best of 10 interleaved
-// runs; medians are about 2x slower but rank the types the same way.
+// measurement (tests/bench_fiber_scene.cpp; the figures are in
+// docs/experiments/2026-12-14-curve-type.md). Linear curves build faster, use
+// less memory and trace more rays per second than cubic ones, and the grooms
+// are polylines already. Ribbons turn to face each ray, so rays leaving a
+// fibre would see another surface than the ray that arrived, while the
+// double-cylinder BCSDF assumes a circular cross-section; cone curves leave a
+// wedge open on the outside of every bend and have no end caps.
 //
-//   type               build  Embree MB  rays/s 1 thr  2 thr   h on a curly fiber
-//   round_linear       44 ms     8.8        538k       1105k   rms 1e-8
-//   cone_linear        41 ms     8.8        544k       1135k   rms 1e-8, gaps at bends
-//   flat_linear        42 ms     8.8        618k        999k   rms 1e-8
-//   round_catmull_rom  95 ms    22.8        394k        656k   rms 7e-6
-//   flat_catmull_rom   81 ms    22.8        437k        677k   rms 1e-3, 1.3% misclassified
-//   round_bspline      86 ms    22.8        390k        732k   rms 9e-6
-//   flat_bspline       87 ms    22.8        465k        838k   rms 1e-3, 1.3% misclassified
-//
-// (Rays: random primary rays from a sphere around the bbox to points inside
-// it, 44% hit; the time includes computing h. h: one 16-point fiber bent
-// through 90 degrees at 1 cm radius, rays within 45 degrees of face-on, error
-// against the exact closest approach to the axis the scene represents;
-// "misclassified" = hit with true |h| > 1.001 or missed with |h| < 0.999,
-// and there the h of the hits also fails the 1% KS test for uniformity. On a
-// straight fiber every type is within 1.1e-3 of the truth.)
-//
-// Why: linear beats cubic everywhere it was measured -- half the build time,
-// 2.6x less memory, 1.4-1.7x the rays/s -- and the grooms are polylines
-// already (TressFX strands are evenly spaced points), so splines would buy
-// smoothness below the sampling of the data at a cost. Among the linear
-// types, ribbons are ~15% faster on one thread (not on two), but a ribbon
-// turns to face each ray, so shadow and scattered rays leaving a fiber see a
-// different surface than the ray that arrived and the normal means nothing;
-// the double-cylinder BCSDF assumes a circular cross-section, which the
-// round tube is, from every direction. Cone curves are as fast but leave a
-// wedge open on the outside of every bend (0.26% of a face-on ray grid around
-// a 30-degree joint missed; round: none) and have no end caps.
-//
-// Two details found on the way: Embree's curve intersectors use absolute
-// epsilons, which for 30 um fibers in metres produced hits up to 1.3 radii
-// from the axis at every joint; FiberScene therefore hands Embree the groom
-// recentred and scaled by a power of two that makes the median segment ~1
-// long (see EmbreeScale in fiber_scene.cpp). And Embree's u is not where the
-// ray passes closest to the axis, so h (see FiberHit) is computed here from
-// the ray and the axis.
+// Embree's curve intersectors use absolute epsilons, which for 30 um fibres
+// in metres report hits well off the axis at joints: FiberScene hands Embree
+// the groom recentred and scaled by a power of two (EmbreeScale in
+// fiber_scene.cpp). And Embree's u is not where the ray passes closest to the
+// axis, so h (see FiberHit) is computed here from the ray and the axis.
 #pragma once
 
 #include <cstddef>

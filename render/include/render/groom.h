@@ -91,7 +91,7 @@ Groom LoadHair(const std::string& path);
 // Writes segments, points and (if the groom has per-point radii) thickness.
 void SaveHair(const Groom& groom, const std::string& path);
 
-// AMD TressFX .tfx (see /work/shared/data/hair/README.md). The files carry no
+// AMD TressFX .tfx (layout in groom_io.cpp). The files carry no
 // usable radius, so every point gets `radius` (default: 3e-5, i.e. 60 um
 // hair in a metre-scale file).
 inline constexpr float kDefaultTfxRadius = 3e-5f;

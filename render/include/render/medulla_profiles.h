@@ -91,32 +91,14 @@
 
 namespace hairceres {
 
-// The defaults were chosen by measurement (Release build, this project's
-// 2-core machine). The default range builds in ~13 s wall on two cores
-// (CN ~7 s, CMz ~6 s), 2280 simulated nodes, 30 M walks, a 2.6 MB cache file.
-// Table noise
-// dominates the error budget (relative sd per phi bin after the B-spline
-// smoothing, measured from repeated node simulations): 2-5 % for s <~ 4,
-// 6-14 % at s = 15-142; Lbar ~1 % at small s but up to ~30 % at s = 142 (the
-// path length is heavy-tailed there); sector masses are much better.
-// Interpolation errors, measured at midpoints
-// between nodes against 2 x 120k-walk references:
-//   s (w = log(1 + s)): below the noise already at n_s = 12 (CN);
-//   g (atanh): 3-8 % at n_g = 6, 1-4 % at 8, so 10 (~1 %);
-//   psi: <= 2-5 % at n_psi = 21 except within ~0.25 rad of the tangent when
-//     s >~ 15 and g -> 0.95 (12-25 % at s = 57): a uniform psi grid cannot
-//     follow the width ~1 / (s (1 - g)) there;
-//   CMz: max |CMz - reference| / max reference over |z_s| <= 0.99, the
-//     reference passed through the same representation, at 693 points
-//     (s in {0, 0.1, 0.3, 0.7, 1.8, 5, 12}, g in [-0.9, 0.95], |z_e| in
-//     [0.07, 0.985], mostly between nodes): <= 6.5 % for |z_e| <= 0.8 and
-//     <= 14 % above, except g ~ -0.85 at s >= 5, |z_e| > 0.8 (19 %). With
-//     fixed z_s bins and a uniform z_e grid (the first representation) it was
-//     35-48 % for g = 0.95 at s <= 0.7 (18 % at s = 1.8), 26-37 % for
-//     g = -0.9 and 59-68 % for g >= 0.85, |z_e| > 0.8 (see MODEL.md). Table
-//     noise is a large part of what remains, hence cm_walks_per_node =
-//     4 walks_per_node (CMz nodes cost 1 + (pi / 2) s / sqrt(1 - z_e^2)
-//     collisions per walk, the entry chord's optical length).
+// The defaults were chosen by measurement: table noise dominates the error
+// budget, and the grid sizes keep the interpolation error below it except
+// within ~0.25 rad of the medulla's tangent at large s and g -> 0.95, which a
+// uniform psi grid cannot follow. CMz's noise is a large part of its error,
+// hence cm_walks_per_node = 4 walks_per_node (a CMz walk costs
+// 1 + (pi / 2) s / sqrt(1 - z_e^2) collisions, the entry chord's optical
+// length). Build time, size and accuracy: docs/model.md and
+// docs/experiments/2026-12-14-medulla-profiles.md.
 struct MedullaSettings {
   // Expected-value walks at a node with s = 0; a node expecting c collisions
   // per walk (c = 1 + 2 s cos(psi) for CN) gets walks_per_node / sqrt(c).

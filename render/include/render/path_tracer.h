@@ -36,6 +36,9 @@ struct RenderSettings {
   bool record_occluded = false;
   // Rays leaving a fibre start this many radii away: the BCSDF already holds
   // everything that happens inside the fibre, so it must not be hit again.
+  // Known problem: at grazing angles the chord 2r / cos(theta) is longer, so
+  // a TT or TRT ray can hit its own fibre again; the fix that was tried, and
+  // why it was reverted: docs/experiments/2026-12-14-effects.md.
   double exit_radii = 2.1;
 };
 
