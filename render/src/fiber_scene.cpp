@@ -40,12 +40,11 @@ RTCBuildQuality EmbreeQuality(FiberBuildQuality q) {
 
 // Embree's curve intersectors compare some quantities with absolute
 // epsilons (the round linear one tests dot(p - p0, p1 - p0), a squared
-// length, against float ulp), which breaks down for small geometry: at a
-// 6-degree joint of segments 33 radii long, rays up to 1.3 radii from the
-// axis reported hits for r <= 3e-5 and none for r >= 1e-4 (Sintel: r = 3e-5,
-// segments 6.7 mm, in metres). So hand Embree the groom in units where the
-// median segment is about 1 long, by a power of two so the scaling is exact.
-// Test: FiberScene.ThinBentFiberHasExactSilhouette.
+// length, against float ulp), which breaks down for fibres as thin as real
+// hair in metres: hits well off the axis at joints
+// (docs/experiments/2026-12-14-curve-type.md). So hand Embree the groom in
+// units where the median segment is about 1 long, by a power of two so the
+// scaling is exact. Test: FiberScene.ThinBentFiberHasExactSilhouette.
 float EmbreeScale(const Groom& groom) {
   std::vector<float> lengths;
   lengths.reserve(groom.num_segments());
