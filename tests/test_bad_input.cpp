@@ -433,7 +433,7 @@ TEST_F(BadInput, FormerFlagNamesNameTheirNewNames) {
   const CommandResult sweep = Run("sweep --batch 16,32 --out " + Out("est"));
   EXPECT_EQ(sweep.status, 2) << sweep.err;
   EXPECT_NE(sweep.err.find("--batch is now --adam-batch"), std::string::npos) << sweep.err;
-  const CommandResult render = Run(Render(scene_, "--spp 2"));
+  const CommandResult render = Run(Render(scene_));
   EXPECT_EQ(render.status, 0) << render.err;
 }
 

@@ -27,6 +27,14 @@ CLI::Validator FiniteNumber();
 // subcommand they reproduce the run.
 std::vector<std::string> GivenArguments(const CLI::App& app, const std::vector<std::string>& skip);
 
+// A report's command lines: "hairceres <subcommand> <given...>", and the
+// given arguments, less `own` (the report's own flags), that its runs repeat.
+struct ReportCommandLines {
+  std::vector<std::string> command_words;
+  std::vector<std::string> run_arguments;
+};
+ReportCommandLines ReportCommands(const CLI::App& command, const std::vector<std::string>& own);
+
 // hairceres [--solver lm|adam] ...: one estimate (the default experiment
 // unless a scene is given).
 int RunEstimateCommand(const EstimateOptions& options);

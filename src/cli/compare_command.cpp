@@ -22,11 +22,11 @@ CLI::App* AddCompareCommand(CLI::App& app, CompareOptions* o) {
 
 int RunCompareCommand(CompareOptions o, const CLI::App& command) {
   o.eval_spp_given = command.get_option("--eval-spp")->count() > 0;
-  o.command_words = {"hairceres", "compare"};
-  const std::vector<std::string> given = GivenArguments(command, {});
-  o.command_words.insert(o.command_words.end(), given.begin(), given.end());
-  o.run_arguments = GivenArguments(command, {"--out", "--time-budget", "--probe-pixels", "--probe-spp",
-                                             "--probe-seed", "--probe-points", "--report-only"});
+  const ReportCommandLines lines = ReportCommands(
+      command, {"--out", "--time-budget", "--probe-pixels", "--probe-spp", "--probe-seed", "--probe-points",
+                "--report-only"});
+  o.command_words = lines.command_words;
+  o.run_arguments = lines.run_arguments;
   return RunCompare(o);
 }
 

@@ -23,4 +23,13 @@ std::vector<std::string> GivenArguments(const CLI::App& app, const std::vector<s
   return words;
 }
 
+ReportCommandLines ReportCommands(const CLI::App& command, const std::vector<std::string>& own) {
+  ReportCommandLines lines;
+  lines.command_words = {"hairceres", command.get_name()};
+  const std::vector<std::string> given = GivenArguments(command, {});
+  lines.command_words.insert(lines.command_words.end(), given.begin(), given.end());
+  lines.run_arguments = GivenArguments(command, own);
+  return lines;
+}
+
 }  // namespace hairceres

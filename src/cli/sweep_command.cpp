@@ -32,12 +32,11 @@ CLI::App* AddSweepCommand(CLI::App& app, SweepOptions* o) {
 
 int RunSweepCommand(SweepOptions o, const CLI::App& command) {
   o.eval_spp_given = command.get_option("--eval-spp")->count() > 0;
-  o.command_words = {"hairceres", "sweep"};
-  const std::vector<std::string> given = GivenArguments(command, {});
-  o.command_words.insert(o.command_words.end(), given.begin(), given.end());
-  o.run_arguments = GivenArguments(command, {"--out", "--quick", "--run-budget", "--solvers", "--lm-pixels", "--lm-spp",
-                                             "--lm-deriv-spp", "--adam-batch", "--adam-spp", "--adam-deriv-spp",
-                                             "--probe-pixels", "--probe-spp", "--probe-seed"});
+  const ReportCommandLines lines = ReportCommands(
+      command, {"--out", "--quick", "--run-budget", "--solvers", "--lm-pixels", "--lm-spp", "--lm-deriv-spp",
+                "--adam-batch", "--adam-spp", "--adam-deriv-spp", "--probe-pixels", "--probe-spp", "--probe-seed"});
+  o.command_words = lines.command_words;
+  o.run_arguments = lines.run_arguments;
   return RunSweep(o);
 }
 

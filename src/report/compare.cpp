@@ -263,16 +263,21 @@ PlotSeries Series(const SolverRun& r) {
   return s;
 }
 
+// A loss against wall time, log-log.
+PlotOptions LossPlotOptions(const std::string& title, const std::string& y_label, int width) {
+  PlotOptions po;
+  po.title = title;
+  po.x_label = "wall seconds";
+  po.y_label = y_label;
+  po.log_x = po.log_y = true;
+  po.width = width;
+  po.height = 340;
+  return po;
+}
+
 // The probe loss of both solvers against time (also written as probe_loss.svg).
 std::string ProbeLossPlot(const Comparison& c, double left_edge) {
-  PlotOptions po;
-  po.title = "probe loss (common to both)";
-  po.x_label = "wall seconds";
-  po.y_label = "probe loss";
-  po.log_x = po.log_y = true;
-  po.width = 560;
-  po.height = 340;
-  SvgPlot plot(po);
+  SvgPlot plot(LossPlotOptions("probe loss (common to both)", "probe loss", 560));
   for (const SolverRun& r : c.runs) {
     if (!c.probed) break;
     PlotSeries s = Series(r);
@@ -294,14 +299,7 @@ std::string ProbeLossPlot(const Comparison& c, double left_edge) {
 }
 
 std::string OwnLossPlot(const Comparison& c, double left_edge) {
-  PlotOptions po;
-  po.title = "each solver's own loss (not comparable)";
-  po.x_label = "wall seconds";
-  po.y_label = "loss as logged";
-  po.log_x = po.log_y = true;
-  po.width = 460;
-  po.height = 340;
-  SvgPlot plot(po);
+  SvgPlot plot(LossPlotOptions("each solver's own loss (not comparable)", "loss as logged", 460));
   for (const SolverRun& r : c.runs) {
     PlotSeries s = Series(r);
     for (const HistoryRow& row : r.run.history) {
