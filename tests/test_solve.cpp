@@ -195,6 +195,7 @@ TEST_F(RunRecordTest, WritesAndReadsBackEveryField) {
 
 TEST_F(RunRecordTest, NonFiniteFiguresAreWrittenAsNullAndAMissingFileIsNamed) {
   RunRecord r;
+  r.params = r.init = SeedInitial();
   r.image_rel_mse = std::numeric_limits<double>::quiet_NaN();
   WriteRunRecord(dir_, r);
   EXPECT_EQ(testing::ReadText((dir_ / "result.json").string()).find("NaN"), std::string::npos);
