@@ -1,9 +1,9 @@
 // The report commands end to end on the tiny scene (tests/scenes/tiny.json),
 // with short runs: `compare` and `sweep` write a well-formed, self-contained
 // report.html (every file it references exists and is not empty; headless
-// Chromium loads it where installed), compare.json and sweep.json follow
-// their schemas, and Ctrl-C keeps what finished. The HTML checker itself is
-// tested on pages it must reject.
+// Chromium, which scripts/quickstart.sh test installs, loads it), compare.json
+// and sweep.json follow their schemas, and Ctrl-C keeps what finished. The
+// HTML checker itself is tested on pages it must reject.
 
 #include <algorithm>
 #include <cmath>
@@ -15,6 +15,8 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <sys/wait.h>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -71,6 +73,12 @@ void ExpectSelfContained(const fs::path& page) {
   }
 }
 
+// Why a browser test skips: only where no Chromium could be installed
+// (scripts/quickstart.sh test installs Debian's chromium package).
+const char* const kNoChromium =
+    "no chromium, chromium-browser or google-chrome on PATH: this machine could not install Debian's chromium "
+    "package (scripts/quickstart.sh test installs it), so the page is not loaded in a browser";
+
 std::string ChromiumPath() {
   for (const char* name : {"chromium", "chromium-browser", "google-chrome"}) {
     const std::string probe = std::string("command -v ") + name + " >/dev/null 2>&1";
@@ -84,7 +92,7 @@ std::string ChromiumPath() {
 // element, read back from the DOM Chromium dumps after the load event.
 void ExpectChromiumLoads(const fs::path& page, const std::string& heading, int expected_images) {
   const std::string chromium = ChromiumPath();
-  if (chromium.empty()) GTEST_SKIP() << "chromium is not installed";
+  if (chromium.empty()) GTEST_SKIP() << kNoChromium;
   const fs::path dir = page.parent_path();
   const std::string recorder =
       "<script>window.addEventListener('error',function(e){var r=document.documentElement;"
@@ -99,15 +107,26 @@ void ExpectChromiumLoads(const fs::path& page, const std::string& heading, int e
   html.insert(head + 6, recorder);
   const fs::path copy = dir / "chromium_check.html", profile = dir / "chromium-profile";
   std::ofstream(copy) << html;
-  const std::string cmd = chromium + " --headless --no-sandbox --disable-gpu --no-first-run --user-data-dir=" +
-                          profile.string() + " --virtual-time-budget=5000 --dump-dom file://" +
-                          fs::absolute(copy).string() + " >" + (dir / "dom.html").string() + " 2>" +
-                          (dir / "chromium.err").string();
-  const int status = std::system(cmd.c_str());
-  const std::string dom = ReadText(dir / "dom.html");
+  // A new, empty profile each time. As root Chromium needs --no-sandbox; the
+  // networking and update flags keep it from reaching out (on a closed network
+  // its refused connections can hang it), and timeout(1) bounds it.
+  fs::remove_all(profile);
+  fs::create_directories(profile);
+  const int kSeconds = 120;
+  const std::string cmd = "timeout -k 10 " + std::to_string(kSeconds) + " " + chromium +
+                          " --headless --no-sandbox --disable-gpu --disable-quic --no-first-run"
+                          " --disable-background-networking --disable-component-update --disable-sync"
+                          " --user-data-dir=" + profile.string() +
+                          " --virtual-time-budget=5000 --dump-dom file://" + fs::absolute(copy).string() + " >" +
+                          (dir / "dom.html").string() + " 2>" + (dir / "chromium.err").string();
+  const int raw = std::system(cmd.c_str());
+  const int status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  const std::string dom = ReadText(dir / "dom.html"), err = ReadText(dir / "chromium.err");
   const std::string root = dom.substr(0, dom.find('>', dom.find("<html")));
   for (const fs::path& p : {copy, profile, dir / "dom.html", dir / "chromium.err"}) fs::remove_all(p);
-  ASSERT_EQ(status, 0);
+  const std::string err_tail = err.substr(err.size() > 2000 ? err.size() - 2000 : 0);
+  ASSERT_NE(status, 124) << chromium << " did not finish in " << kSeconds << " s; its stderr ends:\n" << err_tail;
+  ASSERT_EQ(status, 0) << chromium << " failed; its stderr ends:\n" << err_tail;
   EXPECT_NE(dom.find(heading), std::string::npos) << dom.substr(0, 500);
   EXPECT_NE(dom.find("<svg"), std::string::npos);
   EXPECT_NE(root.find("data-broken-images=\"\""), std::string::npos) << root;
@@ -237,7 +256,7 @@ TEST_F(CompareReport, CompareJsonFollowsItsSchemaAndThePageIsSelfContained) {
 
 // Separate, so that without Chromium the test reports a skip, not a pass.
 TEST_F(CompareReport, ChromiumLoadsThePage) {
-  if (ChromiumPath().empty()) GTEST_SKIP() << "chromium is not installed";
+  if (ChromiumPath().empty()) GTEST_SKIP() << kNoChromium;
   ASSERT_EQ(Run().status, 0) << Run().err;
   // target, initial, two estimates and three error maps.
   ExpectChromiumLoads(Out() / "report.html", "Adam against LM", 7);
@@ -311,7 +330,7 @@ TEST_F(SweepReport, SweepJsonFollowsItsSchemaMarksTheParetoFrontsAndThePageIsSel
 }
 
 TEST_F(SweepReport, ChromiumLoadsThePage) {
-  if (ChromiumPath().empty()) GTEST_SKIP() << "chromium is not installed";
+  if (ChromiumPath().empty()) GTEST_SKIP() << kNoChromium;
   ASSERT_EQ(Run().status, 0) << Run().err;
   ExpectChromiumLoads(Out() / "report.html", "Accuracy against time", 0);
 }
