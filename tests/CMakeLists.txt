@@ -15,11 +15,11 @@
 #   ctest --test-dir build -L sanitize    what scripts/sanitize.sh runs by default (there in one ASan process per core)
 #   ctest --test-dir build --print-labels
 # Each group below is one gtest filter with its labels and its ctest TIMEOUT
-# (seconds, per test). The times quoted are Release, measured with
-# `ctest -j2` on the 2-core machine while another build shared it (about 2x an
-# idle machine); the timeouts are 6 to 26 times the slowest test of the group.
-# The timeouts are sized for Release: the Sanitize build runs through
-# scripts/sanitize.sh, not ctest.
+# (seconds, per test). The times quoted are Release, as `ctest -j2` ran them on
+# the 2-core machine while other builds shared it (load 5; a second run at load
+# 8-10 took up to 1.8 times as long); the timeouts are at least 4 times the
+# slowest test of the group in that slower run. They are sized for Release:
+# the Sanitize build runs through scripts/sanitize.sh, not ctest.
 
 # The libraries the test binaries link (the CLI's libraries go here too).
 set(HAIRCERES_TEST_LIBS hairceres_report hairceres_solve hairceres_cost hairceres_render)
@@ -103,8 +103,9 @@ set(E2E_QUICK
 # checks): 20-22 s each when ctest runs them one per process, 17.5 s all
 # together, so they run as one ctest test.
 set(SLOW_MEDULLA MedullaProfiles.* MedullaSampling.*)
-# Monte Carlo checks of the BCSDF and a dense ray sweep: seconds in Release
-# (as ctest runs them), minutes under ASan, where a path's first pass finds what its thousandth would.
+# Monte Carlo checks of the BCSDF and a dense ray sweep: seconds in Release,
+# minutes under ASan, where a path's first pass finds what its thousandth
+# would.
 set(SLOW_MONTE_CARLO
   BcsdfEnergy.WhiteFurnaceAlbedoIsSumOfAttenuations                # 6.0 s, ASan 135 s
   BcsdfSampling.ImportanceAndUniformEstimatesAgree                 # 5.9 s, ASan 202 s
