@@ -73,6 +73,6 @@ for ((i = 0; i < shards; ++i)); do
     echo "sanitize: shard $i failed:"
     cat "$build/sanitize_shard$i.log"
   fi
-  grep -h "tests ran\|PASSED\|SKIPPED\|FAILED" "$build/sanitize_shard$i.log" | sed "s/^/shard $i: /"
+  grep -h "tests ran\|PASSED\|SKIPPED\|FAILED" "$build/sanitize_shard$i.log" | sed "s/^/shard $i: /" || true
 done
 exit $status
