@@ -264,6 +264,84 @@ TEST_F(CompareReport, ChromiumLoadsThePage) {
 
 // A small sweep: two LM points, one Adam point and the paper's Adam, 2 s of
 // estimation each at most.
+// Three seeds: each solver once per seed, the medians and the headline.
+struct CompareSeedsCommand {
+  static constexpr const char* kName = "CompareSeedsReport";
+  static std::string Args(const fs::path& dir) {
+    return "compare " + WriteCommonInputs(dir) + kShortRuns +
+           " --probe-pixels 128 --probe-spp 32 --probe-points 12 --time-budget 60 --seeds 1,2,3";
+  }
+};
+using CompareSeedsReport = SharedRunTest<CompareSeedsCommand>;
+
+TEST_F(CompareSeedsReport, EverySeedIsRunAndTheHeadlineIsTheMedianAtAdamsMedianFinalLoss) {
+  ASSERT_EQ(Run().status, 0) << Run().err;
+  const json j = json::parse(ReadText(Out() / "compare.json"));
+  EXPECT_EQ(j["seeds"], json::array({1, 2, 3}));
+  ASSERT_EQ(j["runs"].size(), 3u);
+  std::vector<double> adam_finals;
+  for (size_t k = 0; k < 3; ++k) {
+    const json& run = j["runs"][k];
+    EXPECT_EQ(run["seed"], k + 1);
+    for (const char* solver : {"lm", "adam"}) {
+      const json& s = run["solvers"][solver];
+      const std::string folder = "seed" + std::to_string(k + 1) + "/" + solver;
+      EXPECT_EQ(s["result"], folder + "/result.json");
+      const json result = json::parse(ReadText(Out() / s["result"].get<std::string>()));
+      EXPECT_EQ(result["settings"]["seed"], k + 1);
+      EXPECT_EQ(result["params"], s["params"]);
+      EXPECT_EQ(s["trajectory"]["param_rms_error"].size(), s["trajectory"]["seconds"].size());
+      EXPECT_NE(j["commands"][folder].get<std::string>().find("--seed " + std::to_string(k + 1)), std::string::npos);
+    }
+    adam_finals.push_back(run["solvers"]["adam"]["final_loss"].get<double>());
+  }
+  // The seeds' runs differ (their own subsets and paths).
+  EXPECT_NE(j["runs"][0]["solvers"]["lm"]["params"], j["runs"][1]["solvers"]["lm"]["params"]);
+  std::sort(adam_finals.begin(), adam_finals.end());
+  const json& headline = j["lm_speedup"];
+  EXPECT_DOUBLE_EQ(headline["level"].get<double>(), adam_finals[1]);
+  ASSERT_EQ(headline["per_seed"].size(), 3u);
+  std::vector<double> speedups;
+  for (const json& one : headline["per_seed"]) {
+    if (one["lm_seconds"].is_number() && one["lm_seconds"].get<double>() > 0.0) {
+      const double adam = one["adam_seconds"].is_number() ? one["adam_seconds"].get<double>() : 60.0;
+      EXPECT_DOUBLE_EQ(one["speedup"].get<double>(), adam / one["lm_seconds"].get<double>());
+      EXPECT_EQ(one["lower_bound"], one["adam_seconds"].is_null());
+    }
+    if (one["speedup"].is_number()) speedups.push_back(one["speedup"].get<double>());
+  }
+  if (!speedups.empty()) {
+    std::sort(speedups.begin(), speedups.end());
+    const size_t n = speedups.size();
+    EXPECT_DOUBLE_EQ(headline["median"].get<double>(),
+                     n % 2 ? speedups[n / 2] : 0.5 * (speedups[n / 2 - 1] + speedups[n / 2]));
+  }
+  EXPECT_TRUE(j["lm_speedup_param_error"].is_object());
+  // The levels: fractions of the initial loss and multiples of the truth's.
+  EXPECT_TRUE(j["probe"]["truth_loss"].is_number());
+  ASSERT_EQ(j["speedups"].size(), j["loss_levels"].size());
+  bool truth_level = false;
+  for (const json& s : j["speedups"]) {
+    truth_level = truth_level || s["label"].get<std::string>().find("x truth") != std::string::npos;
+    EXPECT_EQ(s["per_seed"].size(), 3u);
+  }
+  EXPECT_TRUE(truth_level);
+  ExpectSelfContained(Out() / "report.html");
+  ExpectNoTemporaryFiles(Out());
+  const std::string html = ReadText(Out() / "report.html");
+  for (const char* part : {"LM, median", "Adam, median", "times sooner than Adam", "seed3/adam/result.json"}) {
+    EXPECT_NE(html.find(part), std::string::npos) << part;
+  }
+  EXPECT_GT(fs::file_size(Out() / "probe_loss.svg"), 0u);
+}
+
+TEST_F(CompareSeedsReport, ChromiumLoadsThePage) {
+  if (ChromiumPath().empty()) GTEST_SKIP() << "chromium is not installed";
+  ASSERT_EQ(Run().status, 0) << Run().err;
+  // The first seed's target, initial, two estimates and three error maps.
+  ExpectChromiumLoads(Out() / "report.html", "Adam against LM", 7);
+}
+
 struct SweepCommand {
   static constexpr const char* kName = "SweepReport";
   static std::string Args(const fs::path& dir) {

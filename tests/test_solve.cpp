@@ -10,6 +10,7 @@
 
 #include "cost/parameter_block.h"
 #include "report/pareto.h"
+#include "report/speedup.h"
 #include "report/trajectory.h"
 #include "solve/adam.h"
 #include "solve/lm.h"
@@ -146,10 +147,69 @@ TEST(Trajectory, StartsAtTheInitialValuesAndEndsAtTheResult) {
   EXPECT_EQ(t.params[3].v, run.params.v);
   Trajectory probed = t;
   probed.loss = {0.5, 0.2, 0.05, 0.1};
-  EXPECT_EQ(TimeToLoss(probed, 0.2), 2.0);
-  EXPECT_EQ(TimeToLoss(probed, 0.1), 4.0);
-  EXPECT_FALSE(TimeToLoss(probed, 0.01));
+  EXPECT_EQ(TimeToReach(LossOf(probed), 0.2), 2.0);
+  EXPECT_EQ(TimeToReach(LossOf(probed), 0.1), 4.0);
+  EXPECT_FALSE(TimeToReach(LossOf(probed), 0.01));
+  const MeasuredTrajectory errors = ParamErrorOf(t, SeedTruth(), {});
+  EXPECT_DOUBLE_EQ(errors.value.back(), 0.0);  // the result is the truth
+  EXPECT_GT(errors.value.front(), 0.0);
   EXPECT_EQ(Thinned(t, 40).seconds, t.seconds);
+}
+
+// Hand-made trajectories of a measure: (seconds, value) pairs.
+MeasuredTrajectory Measured(std::vector<std::pair<double, double>> points) {
+  MeasuredTrajectory m;
+  for (const auto& [t, v] : points) {
+    m.seconds.push_back(t);
+    m.value.push_back(v);
+  }
+  return m;
+}
+
+TEST(Speedup, PerSeedAndTheMedianWithLowerBounds) {
+  // Seed 1: Adam reaches 0.1 at 100 s, LM at 5 s (20x). Seed 2: 300 s and
+  // 10 s (30x). Seed 3: Adam never does within its 600 s, LM at 12 s: at least 50x.
+  const std::vector<MeasuredTrajectory> adam = {Measured({{0, 1.0}, {100, 0.1}, {600, 0.08}}),
+                                                Measured({{0, 1.0}, {300, 0.09}}),
+                                                Measured({{0, 1.0}, {599, 0.2}})};
+  const std::vector<MeasuredTrajectory> lm = {Measured({{0, 1.0}, {5, 0.1}}), Measured({{0, 1.0}, {10, 0.05}}),
+                                              Measured({{0, 1.0}, {12, 0.1}})};
+  const Speedup s = SpeedupAt(0.1, {1, 2, 3}, adam, lm, 600.0);
+  ASSERT_EQ(s.per_seed.size(), 3u);
+  EXPECT_DOUBLE_EQ(*s.per_seed[0].speedup, 20.0);
+  EXPECT_DOUBLE_EQ(*s.per_seed[1].speedup, 30.0);
+  EXPECT_DOUBLE_EQ(*s.per_seed[2].speedup, 50.0);
+  EXPECT_FALSE(s.per_seed[1].lower_bound);
+  EXPECT_TRUE(s.per_seed[2].lower_bound);
+  EXPECT_FALSE(s.per_seed[2].adam_seconds);
+  EXPECT_DOUBLE_EQ(*s.median, 30.0);
+  // The lower bound sits above the median: the median stands as it is.
+  EXPECT_FALSE(s.lower_bound);
+  // At 0.085 only seed 1's Adam gets there (at 600 s) and only seed 2's LM
+  // (at 10 s): 0 (LM bought nothing), at least 60, and none for seed 3. The
+  // median 30 of 0 and 60 is a lower bound, since 60 is.
+  const Speedup low = SpeedupAt(0.085, {1, 2, 3}, adam, lm, 600.0);
+  EXPECT_FALSE(low.per_seed[0].lm_seconds);   // LM seed 1 stops at 0.1
+  EXPECT_DOUBLE_EQ(*low.per_seed[0].speedup, 0.0);  // LM never got there: it bought nothing
+  EXPECT_DOUBLE_EQ(*low.per_seed[1].speedup, 60.0);
+  EXPECT_TRUE(low.per_seed[1].lower_bound);
+  EXPECT_FALSE(low.per_seed[2].speedup);      // neither got there
+  EXPECT_DOUBLE_EQ(*low.median, 30.0);        // of 0 and 60
+  EXPECT_TRUE(low.lower_bound);
+}
+
+TEST(Speedup, MedianAndMedianTrajectory) {
+  EXPECT_FALSE(Median({}));
+  EXPECT_DOUBLE_EQ(*Median({3, 1, 2}), 2.0);
+  EXPECT_DOUBLE_EQ(*Median({4, 1, 3, 2}), 2.5);
+  const std::vector<MeasuredTrajectory> t = {Measured({{0, 1.0}, {10, 0.5}}), Measured({{0, 2.0}, {5, 0.2}}),
+                                             Measured({{0, 3.0}, {20, 0.1}})};
+  const std::vector<double> m = MedianTrajectory(t, {0.0, 6.0, 15.0, 30.0});
+  EXPECT_DOUBLE_EQ(m[0], 2.0);  // 1, 2, 3
+  EXPECT_DOUBLE_EQ(m[1], 1.0);  // 1, 0.2, 3
+  EXPECT_DOUBLE_EQ(m[2], 0.5);  // 0.5, 0.2, 3
+  EXPECT_DOUBLE_EQ(m[3], 0.2);  // 0.5, 0.2, 0.1
+  EXPECT_TRUE(std::isnan(MedianTrajectory(t, {-1.0})[0]));
 }
 
 class RunRecordTest : public testing::TempDirTest {};

@@ -1,7 +1,11 @@
+#include <algorithm>
+#include <string>
+
 #include <CLI/CLI.hpp>
 
 #include "commands.h"
 #include "estimate_flags.h"
+#include "solve/input_error.h"
 
 namespace hairceres {
 
@@ -14,6 +18,8 @@ CLI::App* AddCompareCommand(CLI::App& app, CompareOptions* o) {
       ->check(CLI::PositiveNumber & FiniteNumber());
   sub->add_flag("--report-only", o->report_only,
                 "Reuse the runs in <out>/lm and <out>/adam: measure and report again without running");
+  sub->add_option("--seeds", o->seeds, "Seeds, each solver once per seed, e.g. 1,2,3 (default: --seed)")
+      ->delimiter(',');
   AddProbeFlags(*sub, &o->probe);
   sub->add_option("--probe-points", o->probe_points, "Estimates of a long history that are measured")
       ->check(CLI::Range(2, 100000));
@@ -22,9 +28,15 @@ CLI::App* AddCompareCommand(CLI::App& app, CompareOptions* o) {
 
 int RunCompareCommand(CompareOptions o, const CLI::App& command) {
   o.eval_spp_given = command.get_option("--eval-spp")->count() > 0;
+  if (o.seeds.empty()) o.seeds = {o.estimate.seed};
+  for (size_t i = 0; i < o.seeds.size(); ++i) {
+    if (std::count(o.seeds.begin(), o.seeds.end(), o.seeds[i]) > 1) {
+      throw InputError("--seeds: seed " + std::to_string(o.seeds[i]) + " is given twice");
+    }
+  }
   const ReportCommandLines lines = ReportCommands(
-      command, {"--out", "--time-budget", "--probe-pixels", "--probe-spp", "--probe-seed", "--probe-points",
-                "--report-only"});
+      command, {"--out", "--time-budget", "--seed", "--seeds", "--probe-pixels", "--probe-spp", "--probe-seed",
+                "--probe-points", "--report-only"});
   o.command_words = lines.command_words;
   o.run_arguments = lines.run_arguments;
   return RunCompare(o);

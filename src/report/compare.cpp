@@ -9,12 +9,14 @@
 #include <optional>
 #include <sstream>
 
+#include <glog/logging.h>
 #include <nlohmann/json.hpp>
 
 #include "cost/image_metric.h"
 #include "cost/parameter_block.h"
 #include "render/colour_map.h"
 #include "report/html.h"
+#include "report/speedup.h"
 #include "report/svg_plot.h"
 #include "report/trajectory.h"
 #include "solve/estimate.h"
@@ -37,15 +39,14 @@ struct SolverRun {
   RunRecord run;
   Trajectory trajectory;  // thinned and probed (empty loss when not probed)
   std::string command;
+  MeasuredTrajectory loss, param_error;  // against time (param_error: with a truth)
 };
 
-struct Comparison {
+// One seed's runs, in <out>/<folder> ("" for a single seed, "seed<N>/" else).
+struct SeedRuns {
+  uint64_t seed = 0;
+  std::string folder;
   std::vector<SolverRun> runs;
-  std::string command;
-  bool interrupted = false, probed = false;
-  std::optional<FurParams<double>> truth;
-  std::vector<double> levels;  // probe-loss levels of the time-to-loss table
-  std::optional<double> adam_final_loss, adam_time, lm_time, speedup;
 
   const SolverRun* Find(const std::string& name) const {
     for (const SolverRun& r : runs) {
@@ -53,6 +54,28 @@ struct Comparison {
     }
     return nullptr;
   }
+  bool complete() const { return Find("lm") && Find("adam"); }
+};
+
+struct Level {
+  double loss;
+  std::string label;  // "0.2 x initial", "2 x truth"
+};
+
+struct Comparison {
+  std::vector<SeedRuns> seeds;
+  std::string command;
+  bool interrupted = false, probed = false;
+  std::optional<FurParams<double>> truth;
+  std::optional<double> initial_loss, truth_loss;  // the probe at the start and at the truth
+  std::vector<Level> levels;
+  std::vector<Speedup> speedups;  // one per level, over the seeds whose both runs finished
+  std::optional<Speedup> headline, headline_param;
+  // The first seed's speed-up at its own Adam's final loss (fragile: it
+  // depends on where that one run happens to end).
+  std::optional<double> adam_final_loss, adam_time, lm_time, speedup;
+
+  const SeedRuns* first() const { return seeds.empty() || seeds.front().runs.empty() ? nullptr : &seeds.front(); }
 };
 
 json OptionalJson(const std::optional<double>& v) { return v ? json(*v) : json(nullptr); }
@@ -66,13 +89,18 @@ std::vector<double> PlotTimes(const std::vector<double>& seconds, double left_ed
   return t;
 }
 
-EstimateOptions RunOptions(const CompareOptions& o, Solver solver, bool first) {
+std::string SeedFolder(const CompareOptions& o, uint64_t seed) {
+  return o.seeds.size() > 1 ? "seed" + std::to_string(seed) + "/" : "";
+}
+
+EstimateOptions RunOptions(const CompareOptions& o, uint64_t seed, Solver solver, bool first) {
   EstimateOptions eo = o.estimate;
   if (!o.eval_spp_given) eo.evaluation.eval_spp = o.default_eval_spp;
+  eo.seed = seed;
   eo.solver = solver;
-  eo.out_dir = (fs::path(o.out_dir) / std::string(SolverName(solver))).string();
+  eo.out_dir = (fs::path(o.out_dir) / (SeedFolder(o, seed) + std::string(SolverName(solver)))).string();
   eo.time_budget = o.time_budget;
-  eo.evaluation.render_initial = first;  // the same render for both: once
+  eo.evaluation.render_initial = first;  // the same render for every run: once
   return eo;
 }
 
@@ -83,50 +111,60 @@ std::string RunCommand(const CompareOptions& o, const EstimateOptions& eo) {
     words.push_back("--eval-spp");
     words.push_back(std::to_string(eo.evaluation.eval_spp));
   }
-  for (const std::string& w : {std::string("--out"), eo.out_dir, std::string("--time-budget"), ShortNumber(o.time_budget)}) {
+  for (const std::string& w : {std::string("--seed"), std::to_string(eo.seed), std::string("--out"), eo.out_dir,
+                               std::string("--time-budget"), ShortNumber(o.time_budget)}) {
     words.push_back(w);
   }
   return ShellCommand(words);
 }
 
-// Runs (or with --report-only loads) each solver; a Ctrl-C ends the
-// comparison with what finished.
+// Runs (or with --report-only loads) each solver on each seed; a Ctrl-C ends
+// the comparison with what finished.
 void RunSolvers(const CompareOptions& o, const Experiment& e, Comparison* c) {
-  for (Solver solver : kSolvers) {
-    if (Interrupted()) {
-      c->interrupted = true;
-      return;
+  for (uint64_t seed : o.seeds) {
+    c->seeds.push_back({seed, SeedFolder(o, seed), {}});
+    for (Solver solver : kSolvers) {
+      if (Interrupted()) c->interrupted = true;
+      if (c->interrupted) return;
+      const bool first = c->seeds.size() == 1 && c->seeds.front().runs.empty();
+      const EstimateOptions eo = RunOptions(o, seed, solver, first);
+      SolverRun r{std::string(SolverName(solver)), {}, {}, RunCommand(o, eo), {}, {}};
+      if (!o.report_only) {
+        std::fprintf(stderr, "compare: %s\n", r.command.c_str());
+        CreateOutputFolder(eo.out_dir);
+        r.run = Estimate(e, eo);
+        if (r.run.interrupted) c->interrupted = true;
+      } else {
+        r.run = ReadRunRecord(eo.out_dir);
+      }
+      c->seeds.back().runs.push_back(std::move(r));
     }
-    const EstimateOptions eo = RunOptions(o, solver, c->runs.empty());
-    SolverRun r{std::string(SolverName(solver)), {}, {}, RunCommand(o, eo)};
-    if (!o.report_only) {
-      std::fprintf(stderr, "compare: %s\n", r.command.c_str());
-      CreateOutputFolder(eo.out_dir);
-      r.run = Estimate(e, eo);
-      if (r.run.interrupted) c->interrupted = true;
-    } else {
-      r.run = ReadRunRecord(eo.out_dir);
-    }
-    c->runs.push_back(std::move(r));
-    if (c->interrupted) return;
   }
 }
 
-// The common loss at the thinned trajectories, off the clock.
+// The common loss at the start, the truth and the thinned trajectories, off the clock.
 void ProbeTrajectories(const CompareOptions& o, const Experiment& e, Comparison* c) {
-  std::vector<FurParams<double>> points;
-  for (SolverRun& r : c->runs) {
-    r.trajectory = Thinned(TrajectoryOf(r.run), o.probe_points);
-    points.insert(points.end(), r.trajectory.params.begin(), r.trajectory.params.end());
+  std::vector<FurParams<double>> points = {e.init};
+  if (c->truth) points.push_back(*c->truth);
+  for (SeedRuns& s : c->seeds) {
+    for (SolverRun& r : s.runs) {
+      r.trajectory = Thinned(TrajectoryOf(r.run), o.probe_points);
+      points.insert(points.end(), r.trajectory.params.begin(), r.trajectory.params.end());
+    }
   }
   std::fprintf(stderr, "compare: probing %zu estimates (%d pixels, 2 x %d paths each)\n", points.size(),
                o.probe.pixels, o.probe.spp);
   try {
     const std::vector<double> losses = ProbeLosses(e, points, o.probe);
     size_t next = 0;
-    for (SolverRun& r : c->runs) {
-      r.trajectory.loss.assign(losses.begin() + next, losses.begin() + next + r.trajectory.params.size());
-      next += r.trajectory.params.size();
+    c->initial_loss = losses[next++];
+    if (c->truth) c->truth_loss = losses[next++];
+    for (SeedRuns& s : c->seeds) {
+      for (SolverRun& r : s.runs) {
+        r.trajectory.loss.assign(losses.begin() + next, losses.begin() + next + r.trajectory.params.size());
+        next += r.trajectory.params.size();
+        r.loss = LossOf(r.trajectory);
+      }
     }
     c->probed = true;
   } catch (const Interruption&) {
@@ -134,37 +172,99 @@ void ProbeTrajectories(const CompareOptions& o, const Experiment& e, Comparison*
   }
 }
 
-// LM's speed-up at Adam's final loss, and the loss levels: 1-2-5 fractions
-// of the initial loss, down to the lowest reached (the probe's noise makes
-// finer levels meaningless).
-void Summarise(Comparison* c) {
-  const SolverRun* adam = c->Find("adam");
-  const SolverRun* lm = c->Find("lm");
-  if (!c->probed) return;
-  if (adam && lm) {
-    c->adam_final_loss = adam->trajectory.loss.back();
-    c->adam_time = TimeToLoss(adam->trajectory, *c->adam_final_loss);
-    c->lm_time = TimeToLoss(lm->trajectory, *c->adam_final_loss);
-    if (c->adam_time && c->lm_time && *c->lm_time > 0.0) c->speedup = *c->adam_time / *c->lm_time;
-  }
-  const double init_loss = c->runs.front().trajectory.loss.front();
+// The loss levels: 1-2-5 fractions of the initial loss down to the lowest
+// reached (the probe's noise makes finer ones meaningless), and 2 and 4 times
+// the loss at the truth (the target's own noise sets that floor).
+std::vector<Level> LossLevels(const Comparison& c) {
+  std::vector<Level> levels;
+  if (!c.probed || !c.initial_loss || *c.initial_loss <= 0.0) return levels;
   double lowest = std::numeric_limits<double>::infinity();
-  for (const SolverRun& r : c->runs) {
-    for (double l : r.trajectory.loss) lowest = std::min(lowest, l);
-  }
-  for (int e = 0; e < 2 && init_loss > 0.0; ++e) {
-    for (double m : {0.5, 0.2, 0.1}) {
-      const double level = init_loss * m * std::pow(10.0, -e);
-      if (level >= lowest) c->levels.push_back(level);
+  for (const SeedRuns& s : c.seeds) {
+    for (const SolverRun& r : s.runs) {
+      for (double l : r.trajectory.loss) lowest = std::min(lowest, l);
     }
+  }
+  for (int e = 0; e < 2; ++e) {
+    for (double m : {0.5, 0.2, 0.1}) {
+      const double f = m * std::pow(10.0, -e);
+      if (*c.initial_loss * f >= lowest) levels.push_back({*c.initial_loss * f, ShortNumber(f) + " x initial"});
+    }
+  }
+  if (c.truth_loss && *c.truth_loss > 0.0) {
+    for (double m : {4.0, 2.0}) {
+      if (m * *c.truth_loss < *c.initial_loss) levels.push_back({m * *c.truth_loss, ShortNumber(m) + " x truth"});
+    }
+  }
+  std::sort(levels.begin(), levels.end(), [](const Level& a, const Level& b) { return a.loss > b.loss; });
+  return levels;
+}
+
+// The speed-up at `level` of the measure `of` over the seeds whose both runs finished.
+Speedup SpeedupOver(const CompareOptions& o, const Comparison& c, double level,
+                    MeasuredTrajectory SolverRun::*of) {
+  std::vector<uint64_t> seeds;
+  std::vector<MeasuredTrajectory> adam, lm;
+  for (const SeedRuns& s : c.seeds) {
+    if (!s.complete()) continue;
+    seeds.push_back(s.seed);
+    adam.push_back(s.Find("adam")->*of);
+    lm.push_back(s.Find("lm")->*of);
+  }
+  return SpeedupAt(level, seeds, adam, lm, o.time_budget);
+}
+
+// The median over the finished seeds of Adam's final value of a measure.
+std::optional<double> MedianAdamFinal(const Comparison& c, MeasuredTrajectory SolverRun::*of) {
+  std::vector<double> finals;
+  for (const SeedRuns& s : c.seeds) {
+    if (s.complete() && !(s.Find("adam")->*of).value.empty()) finals.push_back((s.Find("adam")->*of).value.back());
+  }
+  return Median(finals);
+}
+
+void Summarise(const CompareOptions& o, Comparison* c) {
+  if (c->truth) {
+    for (SeedRuns& s : c->seeds) {
+      for (SolverRun& r : s.runs) {
+        Trajectory t = r.trajectory.params.empty() ? Thinned(TrajectoryOf(r.run), o.probe_points) : r.trajectory;
+        r.param_error = ParamErrorOf(t, *c->truth, r.run.NotEstimated());
+      }
+    }
+    if (const auto level = MedianAdamFinal(*c, &SolverRun::param_error)) {
+      c->headline_param = SpeedupOver(o, *c, *level, &SolverRun::param_error);
+    }
+  }
+  if (!c->probed) return;
+  c->levels = LossLevels(*c);
+  for (const Level& level : c->levels) c->speedups.push_back(SpeedupOver(o, *c, level.loss, &SolverRun::loss));
+  if (const auto level = MedianAdamFinal(*c, &SolverRun::loss)) c->headline = SpeedupOver(o, *c, *level, &SolverRun::loss);
+  const SeedRuns* first = c->first();
+  if (first && first->complete()) {
+    c->adam_final_loss = first->Find("adam")->trajectory.loss.back();
+    c->adam_time = TimeToReach(first->Find("adam")->loss, *c->adam_final_loss);
+    c->lm_time = TimeToReach(first->Find("lm")->loss, *c->adam_final_loss);
+    if (c->adam_time && c->lm_time && *c->lm_time > 0.0) c->speedup = *c->adam_time / *c->lm_time;
   }
 }
 
-json SolverJson(const Comparison& c, const SolverRun& r) {
+json SpeedupJson(const Speedup& s) {
+  json per_seed = json::array();
+  for (const SeedSpeedup& one : s.per_seed) {
+    per_seed.push_back({{"seed", one.seed},
+                        {"adam_seconds", OptionalJson(one.adam_seconds)},
+                        {"lm_seconds", OptionalJson(one.lm_seconds)},
+                        {"speedup", OptionalJson(one.speedup)},
+                        {"lower_bound", one.lower_bound}});
+  }
+  return {{"level", s.level}, {"median", OptionalJson(s.median)}, {"lower_bound", s.lower_bound},
+          {"per_seed", per_seed}};
+}
+
+json SolverJson(const Comparison& c, const SeedRuns& seed, const SolverRun& r) {
   const RunRecord& res = r.run;
   json s;
-  s["result"] = r.name + "/result.json";
-  s["history"] = r.name + "/history.csv";
+  s["result"] = seed.folder + r.name + "/result.json";
+  s["history"] = seed.folder + r.name + "/history.csv";
   s["command"] = r.command;
   const json record = RunRecordToJson(res);
   s["params"] = record["params"];
@@ -183,88 +283,139 @@ json SolverJson(const Comparison& c, const SolverRun& r) {
   }
   s["param_rms_error"] = OptionalJson(res.ParamRmsError());
   s["image_rel_mse"] = OptionalJson(res.image_rel_mse);
-  s["init_image_rel_mse"] = OptionalJson(c.runs.front().run.init_image_rel_mse);
+  s["init_image_rel_mse"] = OptionalJson(c.first()->runs.front().run.init_image_rel_mse);
   s["wall_seconds"] = res.wall_seconds;
   s["iterations"] = res.iterations;
   s["interrupted"] = res.interrupted;
   s["final_loss"] = c.probed ? json(r.trajectory.loss.back()) : json(nullptr);
   s["initial_loss"] = c.probed ? json(r.trajectory.loss.front()) : json(nullptr);
   s["time_to_loss"] = json::array();
-  for (double level : c.levels) {
-    s["time_to_loss"].push_back({{"loss", level}, {"seconds", OptionalJson(TimeToLoss(r.trajectory, level))}});
+  for (const Level& level : c.levels) {
+    s["time_to_loss"].push_back({{"loss", level.loss}, {"seconds", OptionalJson(TimeToReach(r.loss, level.loss))}});
   }
-  s["trajectory"] = {{"seconds", r.trajectory.seconds}, {"loss", r.trajectory.loss}};
+  s["trajectory"] = {{"seconds", r.trajectory.seconds}, {"loss", r.trajectory.loss},
+                     {"param_rms_error", r.param_error.value}};
   return s;
 }
 
 json CompareJson(const CompareOptions& o, const Comparison& c) {
   json j;
-  j["scene"] = c.runs.empty() ? json(nullptr) : json(c.runs.front().run.scene());
-  j["seed"] = o.estimate.seed;
+  j["scene"] = c.first() ? json(c.first()->runs.front().run.scene()) : json(nullptr);
+  j["seed"] = o.seeds.front();
+  j["seeds"] = o.seeds;
   j["time_budget"] = o.time_budget;
   j["interrupted"] = c.interrupted;
   j["probe"] = {{"pixels", o.probe.pixels},
                 {"spp", o.probe.spp},
                 {"seed", o.probe.seed},
                 {"measured", c.probed},
+                {"initial_loss", OptionalJson(c.initial_loss)},
+                {"truth_loss", OptionalJson(c.truth_loss)},
                 {"loss", "pool/all pixels * mean_j (t_j - I1_j)(t_j - I2_j) / (t_j^2 + 0.01) over a fixed uniform "
                          "pixel sample with two path sets traced at each estimate with the same seeds: "
                          "image_rel_mse without render noise"}};
-  j["loss_levels"] = c.levels;
-  j["solvers"] = json::object();
-  for (const SolverRun& r : c.runs) j["solvers"][r.name] = SolverJson(c, r);
+  j["loss_levels"] = json::array();
+  j["speedups"] = json::array();
+  for (size_t k = 0; k < c.levels.size(); ++k) {
+    j["loss_levels"].push_back(c.levels[k].loss);
+    json s = SpeedupJson(c.speedups[k]);
+    s["label"] = c.levels[k].label;
+    j["speedups"].push_back(s);
+  }
+  j["lm_speedup"] = c.headline ? SpeedupJson(*c.headline) : json(nullptr);
+  j["lm_speedup_param_error"] = c.headline_param ? SpeedupJson(*c.headline_param) : json(nullptr);
+  j["runs"] = json::array();
+  for (const SeedRuns& s : c.seeds) {
+    json solvers = json::object();
+    for (const SolverRun& r : s.runs) solvers[r.name] = SolverJson(c, s, r);
+    j["runs"].push_back({{"seed", s.seed}, {"solvers", solvers}});
+  }
+  j["solvers"] = j["runs"].empty() ? json::object() : j["runs"][0]["solvers"];
   j["adam_final_loss"] = OptionalJson(c.adam_final_loss);
   j["adam_time_to_final_loss"] = OptionalJson(c.adam_time);
   j["lm_time_to_adam_final_loss"] = OptionalJson(c.lm_time);
   j["lm_speedup_at_adam_final_loss"] = OptionalJson(c.speedup);
   j["commands"] = {{"compare", c.command}};
-  for (const SolverRun& r : c.runs) j["commands"][r.name] = r.command;
+  for (const SeedRuns& s : c.seeds) {
+    for (const SolverRun& r : s.runs) j["commands"][s.folder + r.name] = r.command;
+  }
   return j;
+}
+
+// "25.3", "> 25.3" (a lower bound), "-".
+std::string SpeedupCell(const std::optional<double>& x, bool lower_bound) {
+  return x ? (lower_bound ? "&ge; " : "") + ShortNumber(*x) : "-";
+}
+
+std::string HeadlineSentence(const Speedup& s, const std::string& measure, int seeds) {
+  std::string html = "<p><strong>LM reaches a " + measure + " of " + ShortNumber(s.level) + " (the median over " +
+                     std::to_string(seeds) + " seed(s) of Adam's final one) " +
+                     SpeedupCell(s.median, s.lower_bound) + " times sooner than Adam</strong> (median over seeds";
+  if (s.lower_bound) html += "; a lower bound: where Adam never got there, its budget counts as its time";
+  html += "; per seed:";
+  for (const SeedSpeedup& one : s.per_seed) {
+    html += " " + std::to_string(one.seed) + ": " + SpeedupCell(one.speedup, one.lower_bound);
+  }
+  return html + ").</p>\n";
 }
 
 std::string IntroSection(const CompareOptions& o, const Comparison& c) {
   std::ostringstream body;
-  body << "<h1>Adam against LM</h1>\n<p>Scene <code>" << XmlEscape(c.runs.empty() ? "-" : c.runs.front().run.scene())
-       << "</code>, seed " << o.estimate.seed << ", Adam for " << ShortNumber(o.time_budget)
-       << " s, LM to its stopping rule." << (c.interrupted ? " <strong>Interrupted</strong>: what finished is shown." : "")
-       << "</p>\n";
+  std::string seeds;
+  for (uint64_t s : o.seeds) seeds += (seeds.empty() ? "" : ", ") + std::to_string(s);
+  body << "<h1>Adam against LM</h1>\n<p>Scene <code>"
+       << XmlEscape(c.first() ? c.first()->runs.front().run.scene() : "-") << "</code>, seed(s) " << seeds
+       << ", Adam for " << ShortNumber(o.time_budget) << " s, LM to its stopping rule."
+       << (c.interrupted ? " <strong>Interrupted</strong>: what finished is shown." : "") << "</p>\n";
+  if (c.headline && c.initial_loss && c.headline->level >= *c.initial_loss) {
+    body << "<p><strong>Adam's median final probe loss (" << ShortNumber(c.headline->level)
+         << ") is no lower than the start's (" << ShortNumber(*c.initial_loss)
+         << ")</strong>: there is no time to compare at it.</p>\n";
+  } else if (c.headline) {
+    body << HeadlineSentence(*c.headline, "probe loss", int(c.headline->per_seed.size()));
+  }
+  if (c.headline_param) {
+    body << HeadlineSentence(*c.headline_param, "parameter RMS error", int(c.headline_param->per_seed.size()));
+  }
   if (c.speedup) {
-    body << "<p><strong>lm_speedup_at_adam_final_loss = " << ShortNumber(*c.speedup) << "</strong>: Adam first "
-         << "reaches its final loss (" << ShortNumber(*c.adam_final_loss) << ") after " << ShortNumber(*c.adam_time)
-         << " s, LM after " << ShortNumber(*c.lm_time) << " s.</p>\n";
-  } else if (c.adam_final_loss) {
-    body << "<p>LM does not reach Adam's final loss (" << ShortNumber(*c.adam_final_loss) << ").</p>\n";
+    body << "<p>On seed " << o.seeds.front() << " alone, at that run's own final Adam loss ("
+         << ShortNumber(*c.adam_final_loss) << ", first reached after " << ShortNumber(*c.adam_time) << " s; LM after "
+         << ShortNumber(*c.lm_time) << " s): lm_speedup_at_adam_final_loss = " << ShortNumber(*c.speedup)
+         << ". That figure depends on where one Adam run happens to end; the medians above do not.</p>\n";
   }
   body << "<p>The loss in these plots is one <em>probe</em> for both solvers, measured after the runs: "
        << o.probe.pixels << " pixels drawn once, uniformly from those the groom covers, each with two "
        << "independent sets of " << o.probe.spp << " paths traced at every estimate with the same seeds; "
        << "the mean of (t - I1)(t - I2) / (t^2 + 0.01) times the covered fraction of the image estimates "
        << "image_rel_mse without the noise of the render itself (its own noise: about 0.0015 on the default "
-       << "experiment with 2048 pixels and 256 paths). The solvers' own losses (last "
-       << "plot) use other pixels and samples and are not comparable.</p>\n";
+       << "experiment with 2048 pixels and 256 paths)"
+       << (c.truth_loss ? "; at the truth it is " + ShortNumber(*c.truth_loss) + " (the target's own noise)" : "")
+       << ". The solvers' own losses use other pixels and samples and are not comparable.</p>\n";
   return body.str();
 }
 
 // Half the first logged time: where the initial values sit on a log axis.
 double LeftEdge(const Comparison& c) {
   double first = std::numeric_limits<double>::infinity();
-  for (const SolverRun& r : c.runs) {
-    for (const HistoryRow& row : r.run.history) {
-      if (row.seconds > 0.0) first = std::min(first, row.seconds);
+  for (const SeedRuns& s : c.seeds) {
+    for (const SolverRun& r : s.runs) {
+      for (const HistoryRow& row : r.run.history) {
+        if (row.seconds > 0.0) first = std::min(first, row.seconds);
+      }
     }
   }
   return std::isfinite(first) ? first / 2.0 : 0.1;
 }
 
-PlotSeries Series(const SolverRun& r) {
+PlotSeries Series(const std::string& solver) {
   PlotSeries s;
-  s.name = kTitles.at(r.name);
-  s.colour = kColours.at(r.name);
+  s.name = kTitles.at(solver);
+  s.colour = kColours.at(solver);
   return s;
 }
 
-// A loss against wall time, log-log.
-PlotOptions LossPlotOptions(const std::string& title, const std::string& y_label, int width) {
+// A measure against wall time, log-log.
+PlotOptions MeasurePlotOptions(const std::string& title, const std::string& y_label, int width) {
   PlotOptions po;
   po.title = title;
   po.x_label = "wall seconds";
@@ -275,61 +426,82 @@ PlotOptions LossPlotOptions(const std::string& title, const std::string& y_label
   return po;
 }
 
-// The probe loss of both solvers against time (also written as probe_loss.svg).
-std::string ProbeLossPlot(const Comparison& c, double left_edge) {
-  SvgPlot plot(LossPlotOptions("probe loss (common to both)", "probe loss", 560));
-  for (const SolverRun& r : c.runs) {
-    if (!c.probed) break;
-    PlotSeries s = Series(r);
-    s.markers = r.trajectory.loss.size() < 80;
-    s.x = PlotTimes(r.trajectory.seconds, left_edge);
-    s.y = r.trajectory.loss;
-    plot.Add(std::move(s));
-  }
-  if (c.adam_final_loss) {
-    PlotSeries level;
-    level.name = "Adam's final loss";
-    level.colour = "#888888";
-    level.dashed = true;
-    level.x = {left_edge, c.Find("adam")->trajectory.seconds.back()};
-    level.y = {*c.adam_final_loss, *c.adam_final_loss};
-    plot.Add(std::move(level));
-  }
-  return plot.Render();
-}
-
-std::string OwnLossPlot(const Comparison& c, double left_edge) {
-  SvgPlot plot(LossPlotOptions("each solver's own loss (not comparable)", "loss as logged", 460));
-  for (const SolverRun& r : c.runs) {
-    PlotSeries s = Series(r);
-    for (const HistoryRow& row : r.run.history) {
-      s.x.push_back(std::max(row.seconds, left_edge));
-      s.y.push_back(row.loss);
+// Every seed's trajectory of a measure (thin), and with several seeds each
+// solver's median over them (thick).
+std::string MeasurePlot(const Comparison& c, MeasuredTrajectory SolverRun::*of, const PlotOptions& po,
+                        double left_edge, const std::optional<double>& level) {
+  SvgPlot plot(po);
+  const bool several = c.seeds.size() > 1;
+  double t_max = left_edge;
+  for (const char* solver : {"lm", "adam"}) {
+    std::vector<MeasuredTrajectory> all;
+    for (const SeedRuns& s : c.seeds) {
+      const SolverRun* r = s.Find(solver);
+      if (!r || (r->*of).value.empty()) continue;
+      PlotSeries line = Series(solver);
+      if (several) {
+        line.name.clear();  // the medians carry the legend
+        line.stroke_width = 0.8;
+      }
+      line.markers = !several && (r->*of).value.size() < 80;
+      line.x = PlotTimes((r->*of).seconds, left_edge);
+      line.y = (r->*of).value;
+      t_max = std::max(t_max, (r->*of).seconds.back());
+      plot.Add(std::move(line));
+      all.push_back(r->*of);
     }
-    plot.Add(std::move(s));
+    if (!several || all.empty()) continue;
+    PlotSeries median = Series(solver);
+    median.name += ", median";
+    median.stroke_width = 3.0;
+    for (double f = 0.0; f <= 1.0 + 1e-9; f += 1.0 / 200) median.x.push_back(left_edge * std::pow(t_max / left_edge, f));
+    median.y = MedianTrajectory(all, median.x);
+    plot.Add(std::move(median));
+  }
+  if (level) {
+    PlotSeries line;
+    line.name = "level of the headline";
+    line.colour = "#888888";
+    line.dashed = true;
+    line.x = {left_edge, t_max};
+    line.y = {*level, *level};
+    plot.Add(std::move(line));
   }
   return plot.Render();
 }
 
-std::string TimeToLossTable(const Comparison& c) {
+std::string ProbeLossPlot(const Comparison& c, double left_edge) {
+  return MeasurePlot(c, &SolverRun::loss, MeasurePlotOptions("probe loss (common to both)", "probe loss", 560),
+                     left_edge, c.headline ? std::optional<double>(c.headline->level) : std::nullopt);
+}
+
+std::string SpeedupTable(const Comparison& c) {
   if (c.levels.empty()) return "";
-  const SolverRun* adam = c.Find("adam");
-  const SolverRun* lm = c.Find("lm");
-  std::vector<std::vector<std::string>> rows = {{"probe loss", "Adam (s)", "LM (s)", "Adam / LM"}};
-  auto add_row = [&](const std::string& label, double level) {
-    const auto a = adam ? TimeToLoss(adam->trajectory, level) : std::nullopt;
-    const auto l = lm ? TimeToLoss(lm->trajectory, level) : std::nullopt;
-    rows.push_back({label, a ? ShortNumber(*a) : "not reached", l ? ShortNumber(*l) : "not reached",
-                    a && l && *l > 0.0 ? ShortNumber(*a / *l) : "-"});
-  };
-  for (double level : c.levels) add_row(ShortNumber(level), level);
-  if (c.adam_final_loss) add_row(ShortNumber(*c.adam_final_loss) + " (Adam's final)", *c.adam_final_loss);
-  return "<h3>Time to reach a loss</h3>\n" + HtmlTable(rows);
+  std::vector<std::vector<std::string>> rows = {
+      {"probe loss", "level", "Adam (s, median)", "LM (s, median)", "speed-up (median)", "per seed: Adam / LM s"}};
+  for (size_t k = 0; k < c.levels.size(); ++k) {
+    const Speedup& s = c.speedups[k];
+    std::vector<double> adam, lm;
+    std::string per_seed;
+    for (const SeedSpeedup& one : s.per_seed) {
+      if (one.adam_seconds) adam.push_back(*one.adam_seconds);
+      if (one.lm_seconds) lm.push_back(*one.lm_seconds);
+      per_seed += (per_seed.empty() ? "" : "; ") + std::to_string(one.seed) + ": " +
+                  (one.adam_seconds ? ShortNumber(*one.adam_seconds) : "not reached") + " / " +
+                  (one.lm_seconds ? ShortNumber(*one.lm_seconds) : "not reached");
+    }
+    rows.push_back({ShortNumber(s.level), c.levels[k].label, Cell(Median(adam)), Cell(Median(lm)),
+                    SpeedupCell(s.median, s.lower_bound), per_seed});
+  }
+  return "<h3>Time to reach a loss</h3>\n" + HtmlTable(rows) +
+         "<p>Medians of the seconds over the seeds that got there; a speed-up marked &ge; counts Adam's budget "
+         "where it never got there.</p>\n";
 }
 
 std::string ParameterTable(const Comparison& c) {
+  const SeedRuns& seed = *c.first();
   std::vector<std::string> header = {"parameter", "unit", "bounds", "truth", "initial"};
-  for (const SolverRun& r : c.runs) {
+  for (const SolverRun& r : seed.runs) {
     for (const char* col : {" estimate", " |error| / range", " std. dev."}) header.push_back(kTitles.at(r.name) + col);
   }
   std::vector<std::vector<std::string>> rows = {header};
@@ -337,9 +509,8 @@ std::string ParameterTable(const Comparison& c) {
     const ParamBounds& b = kFurParamBounds[i];
     std::vector<std::string> row = {std::string(kFurParamNames[i]), std::string(kFurParamUnits[i]),
                                     ShortNumber(b.lower) + " .. " + ShortNumber(b.upper),
-                                    c.truth ? ShortNumber((*c.truth)[i]) : "-",
-                                    c.runs.empty() ? "-" : ShortNumber(c.runs.front().run.init[i])};
-    for (const SolverRun& r : c.runs) {
+                                    c.truth ? ShortNumber((*c.truth)[i]) : "-", ShortNumber(seed.runs.front().run.init[i])};
+    for (const SolverRun& r : seed.runs) {
       row.push_back(ShortNumber(r.run.params[i]));
       row.push_back(c.truth ? ShortNumber(std::abs(r.run.params[i] - (*c.truth)[i]) / b.range()) : "-");
       row.push_back(Cell(r.run.uncertainty[i]));
@@ -350,20 +521,25 @@ std::string ParameterTable(const Comparison& c) {
 }
 
 std::string SummaryTable(const Comparison& c) {
-  std::vector<std::vector<std::string>> rows = {{"", "image_rel_mse", "initial image_rel_mse",
+  std::vector<std::vector<std::string>> rows = {{"seed", "solver", "image_rel_mse", "initial image_rel_mse",
                                                  "parameter RMS error / range", "wall seconds", "iterations",
                                                  "final probe loss", "interrupted"}};
-  for (const SolverRun& r : c.runs) {
-    rows.push_back({kTitles.at(r.name), Cell(r.run.image_rel_mse), Cell(c.runs.front().run.init_image_rel_mse),
-                    Cell(r.run.ParamRmsError()), ShortNumber(r.run.wall_seconds), std::to_string(r.run.iterations),
-                    c.probed ? ShortNumber(r.trajectory.loss.back()) : "-", r.run.interrupted ? "yes" : "no"});
+  for (const SeedRuns& s : c.seeds) {
+    for (const SolverRun& r : s.runs) {
+      rows.push_back({std::to_string(s.seed), kTitles.at(r.name), Cell(r.run.image_rel_mse),
+                      Cell(c.first()->runs.front().run.init_image_rel_mse), Cell(r.run.ParamRmsError()),
+                      ShortNumber(r.run.wall_seconds), std::to_string(r.run.iterations),
+                      c.probed ? ShortNumber(r.trajectory.loss.back()) : "-", r.run.interrupted ? "yes" : "no"});
+    }
   }
   return HtmlTable(rows);
 }
 
-// A plot per free parameter of its value (errors: |error| / range) against time.
+// A plot per free parameter of the first seed's value (errors: |error| /
+// range) against time.
 std::string ParameterPlots(const Comparison& c, double left_edge, bool errors) {
-  const std::vector<std::string> skip = c.runs.front().run.NotEstimated();
+  const SeedRuns& seed = *c.first();
+  const std::vector<std::string> skip = seed.runs.front().run.NotEstimated();
   std::string html = "<div class=\"plots\">\n";
   for (int i = 0; i < kNumFurParams; ++i) {
     const std::string name(kFurParamNames[i]);
@@ -379,9 +555,9 @@ std::string ParameterPlots(const Comparison& c, double left_edge, bool errors) {
     o.height = 210;
     SvgPlot plot(o);
     double t_max = left_edge;
-    for (const SolverRun& r : c.runs) {
+    for (const SolverRun& r : seed.runs) {
       const Trajectory full = Thinned(TrajectoryOf(r.run), 400);  // a few hundred points suffice
-      PlotSeries s = Series(r);
+      PlotSeries s = Series(r.name);
       s.x = PlotTimes(full.seconds, left_edge);
       for (const FurParams<double>& p : full.params) {
         s.y.push_back(errors ? std::abs(p[i] - (*c.truth)[i]) / kFurParamBounds[i].range() : p[i]);
@@ -405,7 +581,7 @@ std::string ParameterPlots(const Comparison& c, double left_edge, bool errors) {
 
 // The estimates' relative error maps on one shared scale (single-view scenes;
 // a multi-view estimate's images are in its run folder).
-std::string ErrorMaps(const fs::path& out, const Comparison& c, const fs::path& reference) {
+std::string ErrorMaps(const fs::path& out, const SeedRuns& seed, const fs::path& reference) {
   const fs::path target_exr = reference / "target.exr";
   if (!fs::exists(target_exr)) return "";
   const Image target = ReadLuminanceImage(target_exr.string(), 0, 0);
@@ -415,7 +591,7 @@ std::string ErrorMaps(const fs::path& out, const Comparison& c, const fs::path& 
     maps.push_back({name, RelativeErrorMap(ReadLuminanceImage(exr.string(), target.width, target.height), target)});
   };
   add("initial", reference / "initial.exr");
-  for (const SolverRun& r : c.runs) add(r.name, out / r.name / "estimate.exr");
+  for (const SolverRun& r : seed.runs) add(r.name, out / (seed.folder + r.name) / "estimate.exr");
   if (maps.empty()) return "";
   std::vector<std::vector<double>> values;
   for (const auto& m : maps) values.push_back(m.second);
@@ -431,9 +607,10 @@ std::string ErrorMaps(const fs::path& out, const Comparison& c, const fs::path& 
                            "image_rel_mse's term); same scale for all maps");
 }
 
-std::string ImageSection(const fs::path& out, const Comparison& c) {
-  std::string html = "<h2>Images</h2>\n<div>\n";
-  const std::string first = c.runs.empty() ? "lm" : c.runs.front().name;
+// The first seed's images.
+std::string ImageSection(const fs::path& out, const SeedRuns& seed) {
+  std::string html = "<h2>Images (seed " + std::to_string(seed.seed) + ")</h2>\n<div>\n";
+  const std::string first = seed.folder + seed.runs.front().name;
   const fs::path reference = out / first;
   if (!fs::exists(reference / "target.png")) {
     return html + "<p>No images: the runs were interrupted before writing them, or the scene has several "
@@ -441,35 +618,39 @@ std::string ImageSection(const fs::path& out, const Comparison& c) {
   }
   html += ImageFigure(first + "/target.png", "target");
   if (fs::exists(reference / "initial.png")) html += ImageFigure(first + "/initial.png", "initial values");
-  for (const SolverRun& r : c.runs) {
-    if (fs::exists(out / r.name / "estimate.png")) {
-      html += ImageFigure(r.name + "/estimate.png", kTitles.at(r.name) + " estimate");
+  for (const SolverRun& r : seed.runs) {
+    if (fs::exists(out / (seed.folder + r.name) / "estimate.png")) {
+      html += ImageFigure(seed.folder + r.name + "/estimate.png", kTitles.at(r.name) + " estimate");
     }
   }
-  return html + "</div>\n" + ErrorMaps(out, c, reference);
+  return html + "</div>\n" + ErrorMaps(out, seed, reference);
 }
 
 std::string ReproduceAndSettings(const Comparison& c) {
-  std::string html = "<h2>Reproduce</h2>\n";
-  std::string lines = c.command + "\n\n# the two runs it made:\n";
-  for (const SolverRun& r : c.runs) lines += r.command + "\n";
-  html += HtmlPre(lines) + "<h2>Settings</h2>\n";
-  if (!c.runs.empty()) {
-    // What the estimator decided to simulate (the same for both runs), with
+  std::string lines = c.command + "\n\n# the runs it made:\n";
+  for (const SeedRuns& s : c.seeds) {
+    for (const SolverRun& r : s.runs) lines += r.command + "\n";
+  }
+  std::string html = "<h2>Reproduce</h2>\n" + HtmlPre(lines) + "<h2>Settings</h2>\n";
+  if (const SeedRuns* first = c.first()) {
+    // What the estimator decided to simulate (the same for every run), with
     // each effect's share of the estimate's image energy.
-    const RunRecord& first = c.runs.front().run;
-    html += "<p>Effects simulated (" + c.runs.front().name +
+    const RunRecord& run = first->runs.front().run;
+    html += "<p>Effects simulated (" + first->folder + first->runs.front().name +
             "/result.json <code>effects</code>; not estimated since no simulated effect shows them: " +
-            XmlEscape(json(first.frozen_by_effects).dump()) + "):</p>\n" + HtmlPre(first.effects.dump(2));
-    for (const SolverRun& r : c.runs) {
-      html += "<p>" + kTitles.at(r.name) + " (" + r.name + "/result.json <code>settings</code>):</p>\n" +
+            XmlEscape(json(run.frozen_by_effects).dump()) + "):</p>\n" + HtmlPre(run.effects.dump(2));
+    for (const SolverRun& r : first->runs) {
+      html += "<p>" + kTitles.at(r.name) + " (" + first->folder + r.name + "/result.json <code>settings</code>):</p>\n" +
               HtmlPre(RunRecordToJson(r.run)["settings"].dump(2));
     }
   }
   html += "<p>Numbers: <a href=\"compare.json\">compare.json</a>";
-  for (const SolverRun& r : c.runs) {
-    html += ", <a href=\"" + r.name + "/result.json\">" + r.name + "/result.json</a>, <a href=\"" + r.name +
-            "/history.csv\">" + r.name + "/history.csv</a>";
+  for (const SeedRuns& s : c.seeds) {
+    for (const SolverRun& r : s.runs) {
+      const std::string f = s.folder + r.name;
+      html += ", <a href=\"" + f + "/result.json\">" + f + "/result.json</a>, <a href=\"" + f + "/history.csv\">" + f +
+              "/history.csv</a>";
+    }
   }
   return html + ".</p>\n";
 }
@@ -477,21 +658,27 @@ std::string ReproduceAndSettings(const Comparison& c) {
 std::string ComparePage(const CompareOptions& o, const Comparison& c, const std::string& probe_plot) {
   const double left_edge = LeftEdge(c);
   std::ostringstream body;
-  body << IntroSection(o, c) << "<h2>Loss against time</h2>\n<div class=\"plots\">\n"
-       << probe_plot << OwnLossPlot(c, left_edge) << "</div>\n"
-       << TimeToLossTable(c) << "<h2>Parameters</h2>\n"
-       << ParameterTable(c) << SummaryTable(c);
-  if (!c.runs.empty()) {
-    body << "<h3>Trajectories of the free parameters (truth dashed)</h3>\n" << ParameterPlots(c, left_edge, false);
-    if (c.truth) body << "<h3>Errors against time</h3>\n" << ParameterPlots(c, left_edge, true);
+  body << IntroSection(o, c) << "<h2>Loss against time</h2>\n<div class=\"plots\">\n" << probe_plot;
+  if (c.truth) {
+    body << MeasurePlot(c, &SolverRun::param_error,
+                        MeasurePlotOptions("parameter RMS error", "RMS |error| / range", 460), left_edge,
+                        c.headline_param ? std::optional<double>(c.headline_param->level) : std::nullopt);
   }
-  body << ImageSection(o.out_dir, c) << ReproduceAndSettings(c);
+  body << "</div>\n" << SpeedupTable(c) << "<h2>Runs</h2>\n" << SummaryTable(c);
+  if (const SeedRuns* first = c.first()) {
+    body << "<h2>Parameters (seed " << first->seed << ")</h2>\n" << ParameterTable(c)
+         << "<h3>Trajectories of the free parameters (truth dashed)</h3>\n" << ParameterPlots(c, left_edge, false);
+    if (c.truth) body << "<h3>Errors against time</h3>\n" << ParameterPlots(c, left_edge, true);
+    body << ImageSection(o.out_dir, *first);
+  }
+  body << ReproduceAndSettings(c);
   return HtmlPage("hairceres compare", body.str());
 }
 
 }  // namespace
 
 int RunCompare(const CompareOptions& o) {
+  CHECK(!o.seeds.empty());
   const fs::path out(o.out_dir);
   const bool out_existed = CreateOutputFolder(o.out_dir);
   CheckOutputPath((out / "compare.json").string());
@@ -502,15 +689,17 @@ int RunCompare(const CompareOptions& o) {
   PrintExperiment(e);
   c.truth = e.truth;
   RunSolvers(o, e, &c);
-  if (!c.interrupted && !c.runs.empty()) ProbeTrajectories(o, e, &c);
-  Summarise(&c);
+  if (!c.interrupted && c.first()) ProbeTrajectories(o, e, &c);
+  Summarise(o, &c);
   const std::string probe_plot = ProbeLossPlot(c, LeftEdge(c));
   WriteFileAtomically((out / "probe_loss.svg").string(), probe_plot);
   WriteFileAtomically((out / "compare.json").string(), CompareJson(o, c).dump(2) + "\n");
   WriteFileAtomically((out / "report.html").string(), ComparePage(o, c, probe_plot));
-  std::fprintf(stderr, "compare: lm_speedup_at_adam_final_loss %s%s; wrote %s\n",
-               c.speedup ? ShortNumber(*c.speedup).c_str() : "null", c.interrupted ? " (interrupted)" : "",
-               (out / "report.html").string().c_str());
+  std::fprintf(stderr, "compare: lm_speedup %s%s at probe loss %s over %zu seed(s)%s; wrote %s\n",
+               c.headline ? Cell(c.headline->median).c_str() : "null",
+               c.headline && c.headline->lower_bound ? " (a lower bound)" : "",
+               c.headline ? ShortNumber(c.headline->level).c_str() : "-", c.seeds.size(),
+               c.interrupted ? " (interrupted)" : "", (out / "report.html").string().c_str());
   return c.interrupted ? kInterruptedExitStatus : 0;
 }
 

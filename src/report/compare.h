@@ -5,6 +5,7 @@
 // tie them together; docs/schemas.md lists compare.json's keys.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -14,7 +15,10 @@
 namespace hairceres {
 
 struct CompareOptions {
-  EstimateOptions estimate;  // both runs' settings; solver, out_dir and time_budget are set per run
+  EstimateOptions estimate;  // the runs' settings; solver, seed, out_dir and time_budget are set per run
+  // Each solver runs once per seed: into <out>/lm and <out>/adam for one
+  // seed, <out>/seed<N>/lm and .../adam for several.
+  std::vector<uint64_t> seeds;
   std::string out_dir = "out/compare";
   double time_budget = 600.0;  // Adam runs this long; LM stops by its own rule, at the latest then
   ProbeOptions probe;

@@ -40,11 +40,14 @@ Trajectory Thinned(const Trajectory& t, int count) {
   return out;
 }
 
-std::optional<double> TimeToLoss(const Trajectory& t, double level) {
-  for (size_t i = 0; i < t.loss.size(); ++i) {
-    if (t.loss[i] <= level) return t.seconds[i];
-  }
-  return std::nullopt;
+MeasuredTrajectory LossOf(const Trajectory& t) { return {t.seconds, t.loss}; }
+
+MeasuredTrajectory ParamErrorOf(const Trajectory& t, const FurParams<double>& truth,
+                                const std::vector<std::string>& not_estimated) {
+  MeasuredTrajectory m;
+  m.seconds = t.seconds;
+  for (const FurParams<double>& p : t.params) m.value.push_back(ParamRmsError(p, truth, not_estimated));
+  return m;
 }
 
 }  // namespace hairceres

@@ -3,8 +3,10 @@
 #pragma once
 
 #include <optional>
+#include <string>
 #include <vector>
 
+#include "report/speedup.h"
 #include "solve/run_record.h"
 
 namespace hairceres {
@@ -25,7 +27,12 @@ Trajectory TrajectoryOf(const RunRecord& run);
 // half in log time (the plots' axis), always the first and the last.
 Trajectory Thinned(const Trajectory& t, int count);
 
-// The first time the trajectory's probe loss is at most `level`.
-std::optional<double> TimeToLoss(const Trajectory& t, double level);
+// The probe loss against time (once measured).
+MeasuredTrajectory LossOf(const Trajectory& t);
+
+// The RMS over the free parameters (all but `not_estimated`) of |estimate -
+// truth| / range against time.
+MeasuredTrajectory ParamErrorOf(const Trajectory& t, const FurParams<double>& truth,
+                                const std::vector<std::string>& not_estimated);
 
 }  // namespace hairceres

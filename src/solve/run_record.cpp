@@ -42,18 +42,23 @@ std::vector<std::string> RunRecord::NotEstimated() const {
   return names;
 }
 
-std::optional<double> RunRecord::ParamRmsError() const {
-  if (!truth) return std::nullopt;
-  const std::vector<std::string> skip = NotEstimated();
+double ParamRmsError(const FurParams<double>& p, const FurParams<double>& truth,
+                     const std::vector<std::string>& not_estimated) {
   double sum = 0.0;
   int n = 0;
   for (int i = 0; i < kNumFurParams; ++i) {
-    if (std::find(skip.begin(), skip.end(), std::string(kFurParamNames[i])) != skip.end()) continue;
-    const double d = (params[i] - (*truth)[i]) / kFurParamBounds[i].range();
+    const std::string name(kFurParamNames[i]);
+    if (std::find(not_estimated.begin(), not_estimated.end(), name) != not_estimated.end()) continue;
+    const double d = (p[i] - truth[i]) / kFurParamBounds[i].range();
     sum += d * d;
     ++n;
   }
   return n > 0 ? std::sqrt(sum / n) : 0.0;
+}
+
+std::optional<double> RunRecord::ParamRmsError() const {
+  if (!truth) return std::nullopt;
+  return hairceres::ParamRmsError(params, *truth, NotEstimated());
 }
 
 std::string RunRecord::scene() const { return settings.value("scene", std::string()); }

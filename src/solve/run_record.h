@@ -17,6 +17,11 @@
 
 namespace hairceres {
 
+// The RMS over the free parameters (all but `not_estimated`, by name) of
+// |p - truth| / range.
+double ParamRmsError(const FurParams<double>& p, const FurParams<double>& truth,
+                     const std::vector<std::string>& not_estimated);
+
 struct RunRecord {
   Solver solver = Solver::kLm;
   FurParams<double> params, init;
