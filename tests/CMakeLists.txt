@@ -24,6 +24,11 @@
 # The libraries the test binaries link (the CLI's libraries go here too).
 set(HAIRCERES_TEST_LIBS hairceres_report hairceres_solve hairceres_cost hairceres_render)
 
+# A synthetic photograph from a render (exposure, sensor noise, 8-bit sRGB,
+# clutter and its mask), for the photo-fitting test and measurements.
+add_executable(hairceres_make_photo make_photo.cpp)
+target_link_libraries(hairceres_make_photo PRIVATE hairceres_render)
+
 file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(hairceres_tests ${TEST_SOURCES})
 target_link_libraries(hairceres_tests PRIVATE ${HAIRCERES_TEST_LIBS} GTest::gtest GTest::gtest_main
@@ -32,9 +37,10 @@ target_compile_definitions(hairceres_tests PRIVATE
   HAIRCERES_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   HAIRCERES_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
   HAIRCERES_TEST_CACHE_DIR="${PROJECT_BINARY_DIR}/cache"
-  HAIRCERES_CLI="$<TARGET_FILE:hairceres>")
-# The e2e tests spawn the CLI.
-add_dependencies(hairceres_tests hairceres)
+  HAIRCERES_CLI="$<TARGET_FILE:hairceres>"
+  HAIRCERES_MAKE_PHOTO="$<TARGET_FILE:hairceres_make_photo>")
+# The e2e tests spawn the CLI (and the photo maker).
+add_dependencies(hairceres_tests hairceres hairceres_make_photo)
 include(GoogleTest)
 
 # hairceres_test_group(NAME LABELS label... TIMEOUT seconds FILTER gtest-filter [COST seconds] [ONE_PROCESS])

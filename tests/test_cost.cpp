@@ -91,6 +91,47 @@ TEST(PixelResidual, JacobianMatchesCentralDifferences) {
   }
 }
 
+// The exposed pixel: r = scale (t - s (I(x) + offset)), s = exp(log_s). Its
+// ten partials are s times the plain pixel's (checked above against central
+// differences); its log-exposure partial against a central difference, and
+// the residual against the plain pixel's at the same scale.
+TEST(ExposedPixelResidual, ScalesThePixelAndDifferentiatesTheLogExposure) {
+  const BcsdfConfig config{&DefaultTestProfiles(), kAllLobes};
+  TestRng rng(43);
+  for (int trial = 0; trial < 10; ++trial) {
+    const auto record = SyntheticRecord(rng, 4);
+    const FurParams<double> p = testing::RandomParams(rng, 0.05);
+    const double t = rng.Uniform(0.0, 2.0), offset = rng.Uniform(-0.2, 0.2), scale = rng.Uniform(0.5, 2.0);
+    double log_s = rng.Uniform(-2.0, 2.0);
+    const ExposedPixelResidual exposed(record, t, offset, scale, config);
+    const PixelResidual plain(record, 0.0, 1.0, config);  // -I(x)
+    const double* blocks[] = {p.v.data(), &log_s};
+    double r = 0.0, jx[kNumFurParams], js = 0.0;
+    double* jacobians[] = {jx, &js};
+    ASSERT_TRUE(exposed.Evaluate(blocks, &r, jacobians));
+    double minus_i = 0.0, jp[kNumFurParams];
+    double* plain_jacobians[] = {jp};
+    ASSERT_TRUE(plain.Evaluate(blocks, &minus_i, plain_jacobians));
+    const double s = std::exp(log_s);
+    EXPECT_NEAR(r, scale * (t - s * (-minus_i + offset)), 1e-12 * (1.0 + std::abs(r)));
+    for (int i = 0; i < kNumFurParams; ++i) EXPECT_NEAR(jx[i], scale * s * jp[i], 1e-12 * (1.0 + std::abs(jx[i])));
+    const auto at = [&](double ls) {
+      const double* b[] = {p.v.data(), &ls};
+      double value = 0.0;
+      EXPECT_TRUE(exposed.Evaluate(b, &value, nullptr));
+      return value;
+    };
+    const double h = 1e-4;
+    const double fd = (8.0 * (at(log_s + h) - at(log_s - h)) - (at(log_s + 2 * h) - at(log_s - 2 * h))) / (12.0 * h);
+    EXPECT_NEAR(js, fd, 1e-8 * (1.0 + std::abs(js))) << "trial " << trial;
+    // Only the exposure's Jacobian asked for (the parameters held constant).
+    double* only_exposure[] = {nullptr, &js};
+    double r2 = 0.0;
+    ASSERT_TRUE(exposed.Evaluate(blocks, &r2, only_exposure));
+    EXPECT_EQ(r2, r);
+  }
+}
+
 TEST(PixelResidual, NonFiniteValuesAreRejected) {
   const BcsdfConfig config{&DefaultTestProfiles(), kAllLobes};
   TestRng rng(43);

@@ -191,6 +191,77 @@ TEST_F(ImageIo, SrgbCurveIsInvertible) {
   EXPECT_NEAR(SrgbEncode(0.5), 0.735357, 1e-6);
 }
 
+// An integer image written through OpenImageIO with the given colour space
+// attribute ("" for none) and bit depth.
+void WriteIntegerImage(const std::string& path, const std::vector<double>& values, int w, int h,
+                       OIIO::TypeDesc format, const std::string& color_space) {
+  OIIO::ImageSpec spec(w, h, 1, format);
+  if (!color_space.empty()) spec.attribute("oiio:ColorSpace", color_space);
+  auto out = OIIO::ImageOutput::create(path);
+  ASSERT_TRUE(out);
+  ASSERT_TRUE(out->open(path, spec));
+  std::vector<float> pixels(values.begin(), values.end());
+  ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, pixels.data()));
+  out->close();
+}
+
+std::string DeclaredColorSpace(const std::string& path) {
+  auto in = OIIO::ImageInput::open(path);
+  if (!in) return "?";
+  return in->spec().get_string_attribute("oiio:ColorSpace");
+}
+
+// 8- and 16-bit PNG and TIFF decode by their declared colour space or the
+// view's override; a file that declares none needs the override.
+TEST_F(ImageIo, TargetColourSpacesAndTheirOverride) {
+  const std::vector<double> encoded = {0.0, 0.2, 0.5, 1.0};
+  for (const auto& [name, format] : {std::pair<std::string, OIIO::TypeDesc>{"8.png", OIIO::TypeDesc::UINT8},
+                                     {"16.png", OIIO::TypeDesc::UINT16}, {"8.tif", OIIO::TypeDesc::UINT8},
+                                     {"16.tif", OIIO::TypeDesc::UINT16}}) {
+    SCOPED_TRACE(name);
+    const double quantum = format == OIIO::TypeDesc::UINT8 ? 1.0 / 255 : 1.0 / 65535;
+    const std::string srgb = Path("srgb" + name), linear = Path("linear" + name);
+    WriteIntegerImage(srgb, encoded, 2, 2, format, "sRGB");
+    WriteIntegerImage(linear, encoded, 2, 2, format, "Linear");
+    const Image a = ReadTargetImage(srgb, 2, 2, TargetColorSpace::kFromFile);
+    // OIIO's TIFF writer keeps no "Linear" tag: such a file declares nothing
+    // and reads as linear only when the view says so.
+    const bool keeps_linear = DeclaredColorSpace(linear) == "Linear";
+    const Image b = ReadTargetImage(linear, 2, 2, keeps_linear ? TargetColorSpace::kFromFile : TargetColorSpace::kLinear);
+    const Image forced = ReadTargetImage(linear, 2, 2, TargetColorSpace::kSrgb);
+    for (size_t i = 0; i < encoded.size(); ++i) {
+      EXPECT_NEAR(a.pixels[i], SrgbDecode(encoded[i]), 2 * quantum);
+      EXPECT_NEAR(b.pixels[i], encoded[i], quantum);
+      EXPECT_NEAR(forced.pixels[i], SrgbDecode(encoded[i]), 2 * quantum);
+    }
+  }
+  // A TIFF that declares nothing: an error naming the file and the key to give.
+  const std::string bare = Path("bare.tif");
+  WriteIntegerImage(bare, encoded, 2, 2, OIIO::TypeDesc::UINT8, "");
+  if (ReadImage(bare).channels.size() == 1) {
+    const std::string err = ErrorOf([&] { ReadTargetImage(bare, 2, 2, TargetColorSpace::kFromFile); });
+    EXPECT_NE(err.find(bare), std::string::npos) << err;
+    EXPECT_NE(err.find("\"color_space\""), std::string::npos) << err;
+    EXPECT_NEAR(ReadTargetImage(bare, 2, 2, TargetColorSpace::kLinear).pixels[2], 0.5, 0.003);
+  }
+  // Float formats are linear whatever the view says.
+  WriteImage(Path("f.exr"), Gradient(2, 2, 1.0));
+  EXPECT_EQ(ReadTargetImage(Path("f.exr"), 2, 2, TargetColorSpace::kSrgb).pixels, Gradient(2, 2, 1.0).pixels);
+}
+
+TEST_F(ImageIo, MasksAndTheirErrors) {
+  Image m(3, 2, {"Y"});
+  m.at(1, 0) = 1.0f;
+  m.at(2, 1) = 0.5f;
+  WriteImage(Path("m.png"), m);
+  const std::vector<bool> mask = ReadMask(Path("m.png"), 3, 2);
+  EXPECT_EQ(mask, (std::vector<bool>{false, true, false, false, false, true}));
+  EXPECT_NE(ErrorOf([&] { ReadMask(Path("m.png"), 4, 2); }).find("image is 3x2, expected 4x2"), std::string::npos);
+  WriteImage(Path("zero.png"), Image(3, 2, {"Y"}));
+  EXPECT_NE(ErrorOf([&] { ReadMask(Path("zero.png"), 3, 2); }).find("no nonzero pixel"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { ReadMask(Path("missing.png"), 3, 2); }).find("no such file"), std::string::npos);
+}
+
 TEST_F(ImageIo, SizeMismatchSaysBothSizes) {
   const std::string path = Path("small.exr");
   WriteImage(path, Gradient(5, 3, 1.0));

@@ -298,6 +298,37 @@ std::vector<ErrorCase> ErrorCases() {
       {"look_at_is_position", Set("/views/0/camera/look_at", json::array({0, 0, 3})), "views[0].camera.look_at",
        "must differ from position"},
       {"up_zero", Set("/views/0/camera/up", json::array({0, 0, 0})), "views[0].camera.up", "non-zero"},
+      // calibrated cameras
+      {"calibrated_both_poses",
+       Set("/views/1/camera", json::parse(R"({"intrinsics": [10, 10, 3.5, 3.5], "width": 8, "height": 8,
+           "world_to_camera": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1],
+           "camera_to_world": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]})")),
+       "views[1].camera", "exactly one of"},
+      {"calibrated_no_pose", Set("/views/1/camera", json::parse(R"({"intrinsics": [10, 10, 3.5, 3.5],
+           "width": 8, "height": 8})")), "views[1].camera", "exactly one of"},
+      {"calibrated_scaled_pose", Set("/views/1/camera", json::parse(R"({"intrinsics": [10, 10, 3.5, 3.5],
+           "width": 8, "height": 8, "camera_to_world": [2,0,0,0, 0,2,0,0, 0,0,2,0, 0,0,0,1]})")),
+       "views[1].camera.camera_to_world", "must be a rotation"},
+      {"calibrated_mirrored_pose", Set("/views/1/camera", json::parse(R"({"intrinsics": [10, 10, 3.5, 3.5],
+           "width": 8, "height": 8, "camera_to_world": [-1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]})")),
+       "views[1].camera.camera_to_world", "det +1"},
+      {"calibrated_fx_zero", Set("/views/1/camera", json::parse(R"({"intrinsics": [0, 10, 3.5, 3.5],
+           "width": 8, "height": 8, "camera_to_world": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]})")),
+       "views[1].camera.intrinsics[0]", "must be > 0"},
+      {"calibrated_short_intrinsics", Set("/views/1/camera", json::parse(R"({"intrinsics": [10, 10, 3.5],
+           "width": 8, "height": 8, "camera_to_world": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]})")),
+       "views[1].camera.intrinsics", "must be an array [fx, fy, cx, cy]"},
+      {"calibrated_with_fov", Set("/views/1/camera", json::parse(R"({"intrinsics": [10, 10, 3.5, 3.5],
+           "width": 8, "height": 8, "fov_deg": 30, "camera_to_world": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]})")),
+       "views[1].camera.fov_deg", "unknown key"},
+      // photographs: exposure, masks, colour space
+      {"exposure_zero", Set("/views/0/exposure", 0), "views[0].exposure", "must be > 0"},
+      {"exposure_word", Set("/views/0/exposure", "auto"), "views[0].exposure", "must be a number > 0 or \"fit\""},
+      {"exposure_group_without_fit", Set("/views/0/exposure_group", "a"), "views[0].exposure_group",
+       "only with \"exposure\": \"fit\""},
+      {"mask_number", Set("/views/0/mask", 1), "views[0].mask", "must be a string"},
+      {"color_space_unknown", Set("/views/0/color_space", "rec709"), "views[0].color_space",
+       "must be \"srgb\" or \"linear\""},
       {"up_parallel", Set("/views/0/camera/up", json::array({0, 0, -1})), "views[0].camera.up", "parallel"},
       {"default_up_parallel", Set("/views/1/camera/position", json::array({0, 5, 0})), "views[1].camera.up",
        "parallel"},
@@ -590,6 +621,84 @@ TEST(SceneCamera, PixelCentresAreEvenlySpacedOnTheImagePlane) {
       EXPECT_NEAR(y, (1 - (j + 0.5) / c.height * 2) * c.TanHalfFovY(), 1e-12);
     }
   }
+}
+
+// A calibrated camera (OpenCV's convention) built from a look-at camera's
+// frame and intrinsics makes the same rays, to 1e-12, over the whole image;
+// also through the scene file, as world_to_camera and as camera_to_world.
+TEST(SceneCamera, CalibratedCameraMatchesTheLookAtCamera) {
+  testing::TestRng rng(5);
+  for (int trial = 0; trial < 8; ++trial) {
+    Camera look;
+    look.position = Eigen::Vector3d(rng.Uniform(-3, 3), rng.Uniform(-3, 3), rng.Uniform(2, 5));
+    look.look_at = Eigen::Vector3d(rng.Uniform(-0.5, 0.5), rng.Uniform(-0.5, 0.5), rng.Uniform(-0.5, 0.5));
+    look.up = Eigen::Vector3d(rng.Uniform(-0.3, 0.3), 1.0, rng.Uniform(-0.3, 0.3));
+    look.fov_deg = rng.Uniform(10, 90);
+    look.width = 8 + 13 * trial;
+    look.height = 6 + 7 * trial;
+    const Camera::Calibration k = look.AsCalibration();
+    // OpenCV's pose: X_c = R X_w + t, R's rows the camera's axes.
+    const Eigen::Matrix3d r = k.camera_to_world.transpose();
+    const Eigen::Vector3d t = -r * look.position;
+    json w2c = json::array(), c2w = json::array();
+    for (int i = 0; i < 4; ++i) {
+      for (int j = 0; j < 4; ++j) {
+        w2c.push_back(i == 3 ? (j == 3 ? 1.0 : 0.0) : (j == 3 ? t(i) : r(i, j)));
+        c2w.push_back(i == 3 ? (j == 3 ? 1.0 : 0.0) : (j == 3 ? look.position(i) : k.camera_to_world(i, j)));
+      }
+    }
+    for (const auto& [key, pose] : {std::pair<std::string, json>{"world_to_camera", w2c}, {"camera_to_world", c2w}}) {
+      json doc = ValidScene();
+      doc["views"][1]["camera"] = {{"intrinsics", {k.fx, k.fy, k.cx, k.cy}}, {key, pose},
+                                   {"width", look.width}, {"height", look.height}};
+      const Camera calibrated = ParseScene(doc, kSource, "").views[1].camera;
+      ASSERT_TRUE(calibrated.calibration.has_value());
+      for (double py : {0.0, 0.5, 3.25, double(look.height)}) {
+        for (double px : {0.0, 0.5, 5.75, double(look.width)}) {
+          const Ray a = look.GenerateRay(px, py), b = calibrated.GenerateRay(px, py);
+          EXPECT_LT((a.origin - b.origin).norm(), 1e-12) << key;
+          EXPECT_LT((a.dir - b.dir).norm(), 1e-12) << key << " trial " << trial << " at " << px << ", " << py;
+        }
+      }
+    }
+  }
+}
+
+// OpenCV's axes: x right, y down, z forward; (cx, cy) is the centre of the
+// top-left pixel's offset, u = fx x / z + cx.
+TEST(SceneCamera, CalibratedCameraProjectsAsOpenCvDoes) {
+  Camera c;
+  c.width = 20;
+  c.height = 10;
+  c.position = Eigen::Vector3d(1, 2, 3);
+  Camera::Calibration k;
+  k.fx = 40, k.fy = 30, k.cx = 9.5, k.cy = 4.0;
+  c.calibration = k;  // identity rotation: the camera looks along +z, y down
+  const Eigen::Vector3d point(1.5, 2.25, 5.0);  // in the camera frame (0.5, 0.25, 2)
+  const double u = k.fx * 0.5 / 2.0 + k.cx, v = k.fy * 0.25 / 2.0 + k.cy;
+  const Ray ray = c.GenerateRay(u + 0.5, v + 0.5);  // our coordinates: OpenCV's plus half a pixel
+  EXPECT_LT((ray.dir - (point - c.position).normalized()).norm(), 1e-14);
+}
+
+TEST(SceneParse, PhotographKeys) {
+  json doc = ValidScene();
+  doc["views"][0]["exposure"] = "fit";
+  doc["views"][0]["exposure_group"] = "both";
+  doc["views"][0]["mask"] = "masks/front.png";
+  doc["views"][0]["color_space"] = "linear";
+  doc["views"][1]["exposure"] = 0.25;
+  const SceneDescription s = ParseScene(doc, kSource, "/data/scenes");
+  EXPECT_TRUE(s.views[0].fit_exposure);
+  EXPECT_EQ(s.views[0].exposure_group, "both");
+  EXPECT_EQ(s.views[0].mask_path, "/data/scenes/masks/front.png");
+  EXPECT_EQ(s.views[0].color_space, TargetColorSpace::kLinear);
+  EXPECT_FALSE(s.views[1].fit_exposure);
+  EXPECT_EQ(s.views[1].exposure, 0.25);
+  EXPECT_EQ(s.views[1].color_space, TargetColorSpace::kFromFile);
+  EXPECT_TRUE(s.views[1].mask_path.empty());
+  // A fitted view without a group is a group of its own.
+  doc["views"][0].erase("exposure_group");
+  EXPECT_EQ(ParseScene(doc, kSource, "").views[0].exposure_group, "front");
 }
 
 // --- the shipped default scene --------------------------------------------

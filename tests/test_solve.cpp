@@ -67,14 +67,21 @@ TEST(TailAverage, MeansTheLastThirdAndKeepsFixedParameters) {
   EXPECT_EQ(TailAverage(outside, init, {})[kAlpha], kFurParamBounds[kAlpha].upper);
 }
 
+// The ten parameters as Adam's vector, with their bounds.
+std::vector<AdamBounds> FurBounds() {
+  std::vector<AdamBounds> bounds;
+  for (const ParamBounds& b : kFurParamBounds) bounds.push_back({b.lower, b.upper});
+  return bounds;
+}
+
 TEST(AdamStep, FirstStepMovesEachFreeParameterByTheRateOfItsRange) {
   // Bias-corrected, the first step is -lr * range * sign(g) (to 1e-8).
-  FurParams<double> x = SeedInitial();
-  const FurParams<double> start = x;
-  std::array<double, kNumFurParams> grad{};
+  const FurParams<double> start = SeedInitial();
+  std::vector<double> x(start.v.begin(), start.v.end());
+  std::vector<double> grad(kNumFurParams);
   for (int i = 0; i < kNumFurParams; ++i) grad[i] = (i % 2 ? 1.0 : -1.0) * (1.0 + i);
-  AdamMoments moments;
-  moments.Step(grad, 0, 0.01, {kKappa}, &x);
+  AdamMoments moments(kNumFurParams);
+  moments.Step(grad, 0, 0.01, FurBounds(), FreeParameters({kKappa}), &x);
   for (int i = 0; i < kNumFurParams; ++i) {
     const double expected = i == kKappa ? 0.0 : -0.01 * kFurParamBounds[i].range() * (grad[i] > 0 ? 1.0 : -1.0);
     const double moved = std::clamp(start[i] + expected, kFurParamBounds[i].lower, kFurParamBounds[i].upper);
@@ -84,18 +91,17 @@ TEST(AdamStep, FirstStepMovesEachFreeParameterByTheRateOfItsRange) {
 }
 
 TEST(AdamStep, ASteadyGradientKeepsTheStepAndASignFlipShrinksIt) {
-  FurParams<double> x = SeedInitial();
-  AdamMoments steady, flipping;
-  FurParams<double> y = x;
-  std::array<double, kNumFurParams> g{};
-  g.fill(1.0);
-  for (int t = 0; t < 3; ++t) steady.Step(g, t, 0.001, {}, &x);
-  EXPECT_NEAR(SeedInitial()[kEta] - x[kEta], 3 * 0.001 * kFurParamBounds[kEta].range(), 1e-9);
+  const double eta = SeedInitial()[kEta];
+  std::vector<double> x(kNumFurParams, 0.0), y(kNumFurParams, 0.0);
+  x[kEta] = y[kEta] = eta;
+  AdamMoments steady(kNumFurParams), flipping(kNumFurParams);
+  const std::vector<int> free = {kEta};
+  for (int t = 0; t < 3; ++t) steady.Step(std::vector<double>(kNumFurParams, 1.0), t, 0.001, FurBounds(), free, &x);
+  EXPECT_NEAR(eta - x[kEta], 3 * 0.001 * kFurParamBounds[kEta].range(), 1e-9);
   for (int t = 0; t < 3; ++t) {
-    g.fill(t % 2 ? -1.0 : 1.0);
-    flipping.Step(g, t, 0.001, {}, &y);
+    flipping.Step(std::vector<double>(kNumFurParams, t % 2 ? -1.0 : 1.0), t, 0.001, FurBounds(), free, &y);
   }
-  EXPECT_LT(std::abs(SeedInitial()[kEta] - y[kEta]), 1.5 * 0.001 * kFurParamBounds[kEta].range());
+  EXPECT_LT(std::abs(eta - y[kEta]), 1.5 * 0.001 * kFurParamBounds[kEta].range());
 }
 
 TEST(AdamStep, TheRateDecaysAsConfigured) {
@@ -250,7 +256,7 @@ TEST_F(RunRecordTest, WritesAndReadsBackEveryField) {
   EXPECT_EQ(back.history[0].params.v, r.history[0].params.v);
   EXPECT_EQ(back.ParamRmsError(), 0.0);
   // A result.json serves where a parameter file is asked for.
-  EXPECT_EQ(LoadParamsOrResult((dir_ / "result.json").string()).v, r.params.v);
+  EXPECT_EQ(LoadParamsOrResult((dir_ / "result.json").string()).params.v, r.params.v);
 }
 
 TEST_F(RunRecordTest, NonFiniteFiguresAreWrittenAsNullAndAMissingFileIsNamed) {

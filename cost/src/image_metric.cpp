@@ -7,9 +7,11 @@
 
 namespace hairceres {
 
-void RelativeErrorSum::Add(const Image& image, const Image& target) {
+void RelativeErrorSum::Add(const Image& image, const Image& target, const std::vector<bool>& mask) {
   CHECK_EQ(image.pixels.size(), target.pixels.size());
+  CHECK(mask.empty() || mask.size() == target.pixels.size());
   for (size_t k = 0; k < target.pixels.size(); ++k) {
+    if (!mask.empty() && !mask[k]) continue;
     sum += RelativeSquaredError(double(image.pixels[k]), double(target.pixels[k]));
     ++count;
   }

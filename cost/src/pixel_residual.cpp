@@ -84,4 +84,35 @@ bool PixelResidual::Evaluate(double const* const* parameters, double* residuals,
   return finite;
 }
 
+ExposedPixelResidual::ExposedPixelResidual(std::shared_ptr<const PathRecord> record, double target, double offset,
+                                           double scale, const BcsdfConfig& config, const PixelRef& pixel,
+                                           NonFiniteLog* log)
+    : luminance_(std::move(record), 0.0, 1.0, config, pixel, log),
+      target_(target),
+      offset_(offset),
+      scale_(scale),
+      pixel_(pixel),
+      log_(log) {
+  CHECK(std::isfinite(target_) && std::isfinite(offset_));
+  CHECK(std::isfinite(scale_) && scale_ >= 0.0);
+}
+
+bool ExposedPixelResidual::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  const double s = std::exp(parameters[1][0]);
+  double minus_value = 0.0;  // -I(x)
+  double* x_jacobian = jacobians != nullptr ? jacobians[0] : nullptr;
+  if (!luminance_.Evaluate(parameters, &minus_value, x_jacobian != nullptr ? &x_jacobian : nullptr)) return false;
+  residuals[0] = scale_ * (target_ + s * (minus_value - offset_));
+  bool finite = std::isfinite(residuals[0]);
+  if (x_jacobian != nullptr) {
+    for (int i = 0; i < kNumFurParams; ++i) x_jacobian[i] *= scale_ * s;
+  }
+  if (jacobians != nullptr && jacobians[1] != nullptr) {
+    jacobians[1][0] = scale_ * s * (minus_value - offset_);
+    finite = finite && std::isfinite(jacobians[1][0]);
+  }
+  if (!finite && log_ != nullptr) log_->Record(pixel_, std::isfinite(residuals[0]));
+  return finite;
+}
+
 }  // namespace hairceres

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <memory>
 #include <sstream>
 #include <system_error>
@@ -138,13 +139,21 @@ RawImage ReadRaw(const std::string& path) {
   return raw;
 }
 
+bool IsFloat(const TypeDesc& format) {
+  return format.basetype == TypeDesc::FLOAT || format.basetype == TypeDesc::HALF ||
+         format.basetype == TypeDesc::DOUBLE;
+}
+
 // The decoding of integer-format values to linear; see ReadLuminanceImage.
-std::function<double(double)> LinearDecoder(const RawImage& raw) {
-  const bool is_float = raw.format.basetype == TypeDesc::FLOAT || raw.format.basetype == TypeDesc::HALF ||
-                        raw.format.basetype == TypeDesc::DOUBLE;
+// Nothing when an integer image declares no colour space.
+std::optional<std::function<double(double)>> LinearDecoder(const RawImage& raw, TargetColorSpace space) {
+  const auto linear = [](double v) { return v; };
+  const auto srgb = [](double v) { return SrgbDecode(v); };
+  if (IsFloat(raw.format) || space == TargetColorSpace::kLinear) return linear;
+  if (space == TargetColorSpace::kSrgb) return srgb;
   std::string cs = raw.color_space;
   std::transform(cs.begin(), cs.end(), cs.begin(), [](unsigned char c) { return std::tolower(c); });
-  if (is_float || cs.rfind("lin", 0) == 0) return [](double v) { return v; };
+  if (cs.rfind("lin", 0) == 0) return linear;
   for (const char* prefix : {"gammacorrected", "gamma"}) {
     const std::string p(prefix);
     if (cs.rfind(p, 0) == 0) {
@@ -152,7 +161,15 @@ std::function<double(double)> LinearDecoder(const RawImage& raw) {
       if (gamma > 0.0) return [gamma](double v) { return std::pow(v, gamma); };
     }
   }
-  return [](double v) { return SrgbDecode(v); };
+  if (cs == "srgb") return srgb;
+  return std::nullopt;
+}
+
+void CheckSize(const std::string& path, const Image& src, int expected_width, int expected_height) {
+  if ((expected_width > 0 || expected_height > 0) && (src.width != expected_width || src.height != expected_height)) {
+    Fail(path, "image is " + std::to_string(src.width) + "x" + std::to_string(src.height) + ", expected " +
+                   std::to_string(expected_width) + "x" + std::to_string(expected_height));
+  }
 }
 
 int FindChannel(const std::vector<std::string>& names, const std::string& name) {
@@ -223,15 +240,15 @@ void WriteImage(const std::string& path, const Image& image, const ImageWriteOpt
 Image ReadImage(const std::string& path) { return ReadRaw(path).image; }
 
 Image ReadLuminanceImage(const std::string& path, int expected_width, int expected_height) {
+  return ReadTargetImage(path, expected_width, expected_height, TargetColorSpace::kFromFile);
+}
+
+Image ReadTargetImage(const std::string& path, int expected_width, int expected_height, TargetColorSpace space) {
   CHECK_GE(expected_width, 0);
   CHECK_GE(expected_height, 0);
   const RawImage raw = ReadRaw(path);
   const Image& src = raw.image;
-  if ((expected_width > 0 || expected_height > 0) &&
-      (src.width != expected_width || src.height != expected_height)) {
-    Fail(path, "image is " + std::to_string(src.width) + "x" + std::to_string(src.height) + ", expected " +
-                   std::to_string(expected_width) + "x" + std::to_string(expected_height));
-  }
+  CheckSize(path, src, expected_width, expected_height);
 
   // Which channels make the luminance, with which weights.
   std::vector<std::pair<int, double>> terms;
@@ -248,7 +265,11 @@ Image ReadLuminanceImage(const std::string& path, int expected_width, int expect
     terms = {{0, 1.0}};
   }
 
-  const auto decode = LinearDecoder(raw);
+  const auto decode = LinearDecoder(raw, space);
+  if (!decode) {
+    Fail(path, "its integer values declare no colour space (\"" + raw.color_space +
+                   "\"): say \"color_space\": \"srgb\" or \"linear\" in its view");
+  }
   Image lum(src.width, src.height, {"Y"});
   for (int py = 0; py < src.height; ++py) {
     for (int px = 0; px < src.width; ++px) {
@@ -261,12 +282,23 @@ Image ReadLuminanceImage(const std::string& path, int expected_width, int expect
                << (std::isnan(v) ? "NaN" : std::isinf(v) ? "infinite" : "negative (" + std::to_string(v) + ")");
           Fail(path, what.str());
         }
-        sum += weight * decode(v);
+        sum += weight * (*decode)(v);
       }
       lum.at(px, py) = static_cast<float>(sum);
     }
   }
   return lum;
+}
+
+std::vector<bool> ReadMask(const std::string& path, int expected_width, int expected_height) {
+  const RawImage raw = ReadRaw(path);
+  CheckSize(path, raw.image, expected_width, expected_height);
+  std::vector<bool> mask(size_t(raw.image.width) * raw.image.height);
+  for (int py = 0; py < raw.image.height; ++py) {
+    for (int px = 0; px < raw.image.width; ++px) mask[size_t(py) * raw.image.width + px] = raw.image.at(px, py, 0) != 0.0f;
+  }
+  if (std::find(mask.begin(), mask.end(), true) == mask.end()) Fail(path, "the mask has no nonzero pixel");
+  return mask;
 }
 
 }  // namespace hairceres

@@ -336,7 +336,46 @@ GroomSpec ParseGroom(const Node& node, const std::string& base_dir) {
 // ---------------------------------------------------------------------------
 // views
 
+// A rigid 4x4 row-major matrix: rotation with det +1 (to 1e-6), last row 0 0 0 1.
+Eigen::Matrix4d ReadRigid(const Node& node) {
+  if (!node.value().is_array() || node.value().size() != 16) node.FailType("an array of 16 numbers");
+  Eigen::Matrix4d m;
+  for (int i = 0; i < 16; ++i) m(i / 4, i % 4) = ReadNumber(node.Element(i));
+  if (m.row(3) != Eigen::RowVector4d(0, 0, 0, 1)) node.Fail("last row must be [0, 0, 0, 1]");
+  const Eigen::Matrix3d r = m.topLeftCorner<3, 3>();
+  if ((r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 || r.determinant() < 0.0) {
+    node.Fail("the top-left 3x3 must be a rotation (orthonormal, det +1)");
+  }
+  return m;
+}
+
+Camera ParseCalibratedCamera(const Node& node) {
+  const ObjectNode o(node, {"intrinsics", "world_to_camera", "camera_to_world", "width", "height"});
+  Camera c;
+  const Node k = o.Required("intrinsics");
+  if (!k.value().is_array() || k.value().size() != 4) k.FailType("an array [fx, fy, cx, cy]");
+  Camera::Calibration cal;
+  cal.fx = ReadNumber(k.Element(0), kPositive);
+  cal.fy = ReadNumber(k.Element(1), kPositive);
+  cal.cx = ReadNumber(k.Element(2));
+  cal.cy = ReadNumber(k.Element(3));
+  const auto w2c = o.Optional("world_to_camera");
+  const auto c2w = o.Optional("camera_to_world");
+  if (w2c.has_value() == c2w.has_value()) node.Fail("give exactly one of \"world_to_camera\" and \"camera_to_world\"");
+  const Eigen::Matrix4d m = ReadRigid(w2c ? *w2c : *c2w);
+  const Eigen::Matrix3d r = m.topLeftCorner<3, 3>();
+  const Eigen::Vector3d t = m.topRightCorner<3, 1>();
+  // world_to_camera: X_c = R X_w + t, so the centre is -R^T t and the camera's axes are R's rows.
+  cal.camera_to_world = w2c ? Eigen::Matrix3d(r.transpose()) : r;
+  c.position = w2c ? Eigen::Vector3d(-r.transpose() * t) : t;
+  c.calibration = cal;
+  c.width = ReadInt(o.Required("width"), 1, kMaxImageSide);
+  c.height = ReadInt(o.Required("height"), 1, kMaxImageSide);
+  return c;
+}
+
 Camera ParseCamera(const Node& node) {
+  if (node.value().is_object() && node.value().contains("intrinsics")) return ParseCalibratedCamera(node);
   const ObjectNode o(node, {"position", "look_at", "up", "fov_deg", "width", "height"});
   Camera c;
   c.position = ReadVec3(o.Required("position"));
@@ -394,7 +433,7 @@ bool IsNameChar(char c) {
 }
 
 View ParseView(const Node& node, int index, const std::string& base_dir) {
-  const ObjectNode o(node, {"name", "camera", "lights", "target"});
+  const ObjectNode o(node, {"name", "camera", "lights", "target", "color_space", "mask", "exposure", "exposure_group"});
   View view;
   view.name = "view" + std::to_string(index);
   if (auto n = o.Optional("name")) {
@@ -409,6 +448,27 @@ View ParseView(const Node& node, int index, const std::string& base_dir) {
   if (lights.value().empty()) lights.Fail("must hold at least one light");
   for (size_t i = 0; i < lights.value().size(); ++i) view.lights.push_back(ParseLight(lights.Element(i)));
   if (auto n = o.Optional("target")) view.target_path = ResolvePath(ReadString(*n), base_dir);
+  if (auto n = o.Optional("color_space")) {
+    const std::string space = ReadString(*n);
+    if (space == "srgb") view.color_space = TargetColorSpace::kSrgb;
+    else if (space == "linear") view.color_space = TargetColorSpace::kLinear;
+    else n->Fail("must be \"srgb\" or \"linear\", got " + Quote(space));
+  }
+  if (auto n = o.Optional("mask")) view.mask_path = ResolvePath(ReadString(*n), base_dir);
+  if (auto n = o.Optional("exposure")) {
+    if (n->value().is_string()) {
+      if (ReadString(*n) != "fit") n->Fail("must be a number > 0 or \"fit\", got " + Quote(ReadString(*n)));
+      view.fit_exposure = true;
+    } else {
+      view.exposure = ReadNumber(*n, kPositive);
+    }
+  }
+  if (auto n = o.Optional("exposure_group")) {
+    if (!view.fit_exposure) n->Fail("only with \"exposure\": \"fit\"");
+    view.exposure_group = ReadString(*n);
+    if (view.exposure_group.empty()) n->Fail("must not be empty");
+  }
+  if (view.fit_exposure && view.exposure_group.empty()) view.exposure_group = view.name;
   return view;
 }
 
@@ -545,9 +605,27 @@ Eigen::Vector3d Camera::TrueUp() const { return Right().cross(Forward()); }
 double Camera::TanHalfFovY() const { return std::tan(0.5 * fov_deg * kPi / 180.0); }
 double Camera::TanHalfFovX() const { return TanHalfFovY() * width / height; }
 
+Camera::Calibration Camera::AsCalibration() const {
+  Calibration c;
+  c.fy = 0.5 * height / TanHalfFovY();
+  c.fx = 0.5 * width / TanHalfFovX();
+  c.cx = 0.5 * width - 0.5;
+  c.cy = 0.5 * height - 0.5;
+  c.camera_to_world.col(0) = Right();
+  c.camera_to_world.col(1) = -TrueUp();
+  c.camera_to_world.col(2) = Forward();
+  return c;
+}
+
 Ray Camera::GenerateRay(double px, double py) const {
   DCHECK_GT(width, 0);
   DCHECK_GT(height, 0);
+  if (calibration) {
+    // OpenCV's pixel coordinates are ours less half a pixel.
+    const Calibration& c = *calibration;
+    const Eigen::Vector3d d((px - 0.5 - c.cx) / c.fx, (py - 0.5 - c.cy) / c.fy, 1.0);
+    return Ray{position, (c.camera_to_world * d).normalized()};
+  }
   const Eigen::Vector3d forward = Forward();
   const Eigen::Vector3d right = forward.cross(up).normalized();
   const Eigen::Vector3d true_up = right.cross(forward);

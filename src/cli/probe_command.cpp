@@ -40,50 +40,74 @@ CLI::App* AddProbeCommand(CLI::App& app, ProbeCommandOptions* o) {
   return sub;
 }
 
+namespace {
+
+struct ProbeCommandPoint {
+  std::string label;
+  double t;  // position on the segment (0: first file, 1: second); NaN off it
+  Solution solution;
+};
+
+// `segment` evenly spaced points strictly between a and b (exposures in log).
+std::vector<ProbeCommandPoint> Segment(const Solution& a, const Solution& b, int segment) {
+  std::vector<ProbeCommandPoint> points;
+  for (int k = 1; k <= segment; ++k) {
+    const double t = double(k) / double(segment + 1);
+    Solution p;
+    for (int i = 0; i < kNumFurParams; ++i) p.params[i] = a.params[i] + t * (b.params[i] - a.params[i]);
+    if (a.exposure.size() == b.exposure.size()) {
+      for (size_t v = 0; v < a.exposure.size(); ++v) {
+        p.exposure.push_back(std::exp(std::log(a.exposure[v]) + t * (std::log(b.exposure[v]) - std::log(a.exposure[v]))));
+      }
+    }
+    std::ostringstream label;
+    label << "segment t=" << t;
+    points.push_back({label.str(), t, p});
+  }
+  return points;
+}
+
+}  // namespace
+
 int RunProbeCommand(const ProbeCommandOptions& o) {
   if (o.segment > 0 && o.params_paths.size() != 2) {
     throw InputError("--segment needs exactly two --params files (" + std::to_string(o.params_paths.size()) +
                      " given)");
   }
   CheckOutputPath(o.out_path);
-  struct Point {
-    std::string label;
-    double t;  // position on the segment (0: first file, 1: second); NaN off it
-    FurParams<double> params;
-  };
-  std::vector<Point> points;
+  std::vector<ProbeCommandPoint> points;
   for (const std::string& path : o.params_paths) points.push_back({path, NAN, LoadParamsOrResult(path)});
   if (o.segment > 0) {
-    const FurParams<double> a = points[0].params, b = points[1].params;
     points[0].t = 0.0;
     points[1].t = 1.0;
     // Between the endpoints, in order; the endpoints' own rows are above.
-    for (int k = 1; k <= o.segment; ++k) {
-      const double t = double(k) / double(o.segment + 1);
-      FurParams<double> p;
-      for (int i = 0; i < kNumFurParams; ++i) p[i] = a[i] + t * (b[i] - a[i]);
-      std::ostringstream label;
-      label << "segment t=" << t;
-      points.push_back({label.str(), t, p});
-    }
+    for (ProbeCommandPoint& p : Segment(points[0].solution, points[1].solution, o.segment)) points.push_back(p);
   }
   const InterruptHandler interrupt_handler;
-  std::vector<FurParams<double>> params;
-  for (const Point& p : points) params.push_back(p.params);
+  const Experiment e = SetUpExperiment(o.experiment);
+  std::vector<Solution> solutions;
+  for (const ProbeCommandPoint& p : points) {
+    if (!p.solution.exposure.empty() && p.solution.exposure.size() != e.setup.scene.views.size()) {
+      throw InputError(p.label + ": its exposures are for " + std::to_string(p.solution.exposure.size()) +
+                       " view(s), the scene has " + std::to_string(e.setup.scene.views.size()));
+    }
+    solutions.push_back(p.solution);
+  }
   std::fprintf(stderr, "probe: %zu point(s), %d pixels x 2 x %d paths each\n", points.size(), o.probe.pixels,
                o.probe.spp);
-  const std::vector<double> losses = ProbeLosses(SetUpExperiment(o.experiment), params, o.probe);
+  const std::vector<double> losses = ProbeLosses(e, solutions, o.probe);
 
   nlohmann::json j;
   j["probe"] = {{"pixels", o.probe.pixels}, {"spp", o.probe.spp}, {"seed", o.probe.seed}};
   j["points"] = nlohmann::json::array();
   for (size_t k = 0; k < points.size(); ++k) {
-    const Point& p = points[k];
+    const ProbeCommandPoint& p = points[k];
     // A point whose every pixel failed has no loss (null, never NaN).
     const nlohmann::json loss = std::isfinite(losses[k]) ? nlohmann::json(losses[k]) : nlohmann::json(nullptr);
     j["points"].push_back({{"label", p.label},
                            {"segment_t", std::isfinite(p.t) ? nlohmann::json(p.t) : nlohmann::json(nullptr)},
-                           {"params", FurParamsToJson(p.params)},
+                           {"params", FurParamsToJson(p.solution.params)},
+                           {"exposure", p.solution.exposure},
                            {"loss", loss}});
     std::printf("%-40s %s\n", p.label.c_str(), loss.is_null() ? "null" : std::to_string(losses[k]).c_str());
   }

@@ -144,12 +144,15 @@ void RunSolvers(const CompareOptions& o, const Experiment& e, Comparison* c) {
 
 // The common loss at the start, the truth and the thinned trajectories, off the clock.
 void ProbeTrajectories(const CompareOptions& o, const Experiment& e, Comparison* c) {
-  std::vector<FurParams<double>> points = {e.init};
-  if (c->truth) points.push_back(*c->truth);
+  // The truth's exposure is not known where the exposure is fitted.
+  const bool truth_probed = c->truth && !e.FitsExposure();
+  std::vector<Solution> points = {{e.init, e.StartExposures()}};
+  if (truth_probed) points.push_back({*c->truth, e.StartExposures()});
   for (SeedRuns& s : c->seeds) {
     for (SolverRun& r : s.runs) {
       r.trajectory = Thinned(TrajectoryOf(r.run), o.probe_points);
-      points.insert(points.end(), r.trajectory.params.begin(), r.trajectory.params.end());
+      const std::vector<Solution> own = r.trajectory.Points();
+      points.insert(points.end(), own.begin(), own.end());
     }
   }
   std::fprintf(stderr, "compare: probing %zu estimates (%d pixels, 2 x %d paths each)\n", points.size(),
@@ -158,7 +161,7 @@ void ProbeTrajectories(const CompareOptions& o, const Experiment& e, Comparison*
     const std::vector<double> losses = ProbeLosses(e, points, o.probe);
     size_t next = 0;
     c->initial_loss = losses[next++];
-    if (c->truth) c->truth_loss = losses[next++];
+    if (truth_probed) c->truth_loss = losses[next++];
     for (SeedRuns& s : c->seeds) {
       for (SolverRun& r : s.runs) {
         r.trajectory.loss.assign(losses.begin() + next, losses.begin() + next + r.trajectory.params.size());
@@ -514,6 +517,19 @@ std::string ParameterTable(const Comparison& c) {
       row.push_back(ShortNumber(r.run.params[i]));
       row.push_back(c.truth ? ShortNumber(std::abs(r.run.params[i] - (*c.truth)[i]) / b.range()) : "-");
       row.push_back(Cell(r.run.uncertainty[i]));
+    }
+    rows.push_back(row);
+  }
+  // Fitted exposures (a photo's scale), per view.
+  const RunRecord& first = seed.runs.front().run;
+  for (size_t v = 0; v < first.views.size(); ++v) {
+    if (!first.exposure_fitted[v]) continue;
+    std::vector<std::string> row = {"exposure (" + XmlEscape(first.views[v]) + ")", "", ShortNumber(kMinExposure) +
+                                    " .. " + ShortNumber(kMaxExposure), "-", "fitted"};
+    for (const SolverRun& r : seed.runs) {
+      row.push_back(ShortNumber(r.run.exposure[v]));
+      row.push_back("-");
+      row.push_back(Cell(r.run.exposure_uncertainty[v]));
     }
     rows.push_back(row);
   }

@@ -322,7 +322,7 @@ bool RunPoint(const SweepOptions& o, const Experiment& e, SweepPoint* pt, bool f
   pt->done = true;
   try {
     // Fresh paths at the estimate, the same pixels and seeds for every run.
-    pt->probe_loss = ProbeLosses(e, {pt->record->params}, o.probe).front();
+    pt->probe_loss = ProbeLosses(e, {{pt->record->params, pt->record->exposure}}, o.probe).front();
   } catch (const Interruption&) {
     return false;
   }

@@ -6,16 +6,25 @@
 
 namespace hairceres {
 
+std::vector<Solution> Trajectory::Points() const {
+  std::vector<Solution> points;
+  for (size_t i = 0; i < params.size(); ++i) points.push_back({params[i], exposure[i]});
+  return points;
+}
+
 Trajectory TrajectoryOf(const RunRecord& run) {
   Trajectory t;
   t.seconds.push_back(0.0);
   t.params.push_back(run.init);
+  t.exposure.push_back(run.history.empty() ? Exposures{} : run.history.front().exposure);
   for (size_t k = 0; k + 1 < run.history.size(); ++k) {
     t.seconds.push_back(run.history[k].seconds);
     t.params.push_back(run.history[k + 1].params);
+    t.exposure.push_back(run.history[k + 1].exposure);
   }
   t.seconds.push_back(run.wall_seconds);
   t.params.push_back(run.params);
+  t.exposure.push_back(run.exposure);
   return t;
 }
 
@@ -36,6 +45,7 @@ Trajectory Thinned(const Trajectory& t, int count) {
   for (size_t i : keep) {
     out.seconds.push_back(t.seconds[i]);
     out.params.push_back(t.params[i]);
+    out.exposure.push_back(t.exposure[i]);
   }
   return out;
 }

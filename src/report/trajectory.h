@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "report/speedup.h"
+#include "solve/probe.h"
 #include "solve/run_record.h"
 
 namespace hairceres {
@@ -18,7 +19,11 @@ namespace hairceres {
 struct Trajectory {
   std::vector<double> seconds;
   std::vector<FurParams<double>> params;
+  std::vector<Exposures> exposure;  // per point, per view (empty: the start's)
   std::vector<double> loss;  // probe losses, once measured
+
+  // The points as the probe measures them.
+  std::vector<Solution> Points() const;
 };
 
 Trajectory TrajectoryOf(const RunRecord& run);

@@ -17,19 +17,54 @@ namespace {
 
 using Jet10 = ceres::Jet<double, kNumFurParams>;
 
-// The batch's gradient of the mean relative squared error at x; pixels with
-// a non-finite value or derivative are left out with a note. Returns false
-// when the gradient itself is not finite.
+// Adam's parameter vector: the ten parameters, then the log exposure of each
+// fitted group.
+struct AdamVector {
+  std::vector<double> z;
+  std::vector<AdamBounds> bounds;
+  std::vector<int> free;
+  std::vector<int> entry_of_group;  // -1: fixed
+
+  AdamVector(const Experiment& e, const FurParams<double>& x, const Exposures& exposure) {
+    for (int i = 0; i < kNumFurParams; ++i) {
+      z.push_back(x[i]);
+      bounds.push_back({kFurParamBounds[i].lower, kFurParamBounds[i].upper});
+    }
+    free = FreeParameters(e.fixed);
+    for (const ExposureGroup& g : e.exposure_groups) {
+      entry_of_group.push_back(g.fitted ? int(z.size()) : -1);
+      if (!g.fitted) continue;
+      free.push_back(int(z.size()));
+      z.push_back(std::log(exposure[g.views.front()]));
+      bounds.push_back({std::log(kMinExposure), std::log(kMaxExposure)});
+    }
+  }
+  FurParams<double> Params() const { return FurParams<double>::FromArray(z.data()); }
+  Exposures ExposuresOf(const Experiment& e, const Exposures& fixed) const {
+    Exposures out = fixed;
+    for (size_t v = 0; v < out.size(); ++v) {
+      const int k = entry_of_group[e.view_group[v]];
+      if (k >= 0) out[v] = std::exp(z[k]);
+    }
+    return out;
+  }
+};
+
+// The batch's gradient of the mean squared error at x (in Adam's vector);
+// pixels with a non-finite value or derivative are left out with a note.
+// Returns false when the gradient itself is not finite.
 bool BatchGradient(const Experiment& e, const std::vector<PixelRef>& pixels, const PathRecords& radiance,
-                   const PathRecords& derivative, const FurParams<double>& x, int step,
-                   std::array<double, kNumFurParams>* grad, double* loss, std::vector<std::string>* notes) {
+                   const PathRecords& derivative, const AdamVector& a, const Exposures& exposure, int step,
+                   std::vector<double>* grad, double* loss, std::vector<std::string>* notes) {
+  const FurParams<double> x = a.Params();
   FurParams<Jet10> xj;
   for (int i = 0; i < kNumFurParams; ++i) xj[i] = Jet10(x[i], i);
   const double n = double(pixels.size());
   for (size_t j = 0; j < pixels.size(); ++j) {
+    const double s = exposure[pixels[j].view];
     const double value = ReplayPath(*radiance[j], x, e.setup.config);
     const Jet10 d = ReplayPath(*derivative[j], xj, e.setup.config);
-    const double r = pixels[j].target - value;
+    const double r = pixels[j].target - s * value;
     const double term = r * r * RelativeWeight(pixels[j].level) / n;
     bool finite = std::isfinite(term) && std::isfinite(d.a);
     for (int i = 0; i < kNumFurParams; ++i) finite = finite && std::isfinite(r * d.v[i]);
@@ -39,7 +74,9 @@ bool BatchGradient(const Experiment& e, const std::vector<PixelRef>& pixels, con
       continue;
     }
     *loss += term;
-    for (int i = 0; i < kNumFurParams; ++i) (*grad)[i] += -2.0 * r * d.v[i] / n;
+    for (int i = 0; i < kNumFurParams; ++i) (*grad)[i] += -2.0 * r * (s * d.v[i]) / n;
+    const int k = a.entry_of_group[e.view_group[pixels[j].view]];
+    if (k >= 0) (*grad)[k] += -2.0 * r * (s * d.a) / n;  // d (s I) / d log s = s I
   }
   return std::all_of(grad->begin(), grad->end(), [](double g) { return std::isfinite(g); });
 }
@@ -50,15 +87,15 @@ double AdamLearningRate(const AdamOptions& o, int step) {
   return o.lr_decay_steps > 0 ? o.lr / (1.0 + step / o.lr_decay_steps) : o.lr;
 }
 
-void AdamMoments::Step(const std::array<double, kNumFurParams>& grad, int step, double lr,
-                       const std::vector<int>& fixed, FurParams<double>* x) {
+void AdamMoments::Step(const std::vector<double>& grad, int step, double lr, const std::vector<AdamBounds>& bounds,
+                       const std::vector<int>& free, std::vector<double>* x) {
   const double t = step + 1.0;
-  for (int i : FreeParameters(fixed)) {
+  for (int i : free) {
     m_[i] = kBeta1 * m_[i] + (1.0 - kBeta1) * grad[i];
     v_[i] = kBeta2 * v_[i] + (1.0 - kBeta2) * grad[i] * grad[i];
     const double m_hat = m_[i] / (1.0 - std::pow(kBeta1, t));
     const double v_hat = v_[i] / (1.0 - std::pow(kBeta2, t));
-    const ParamBounds& b = kFurParamBounds[i];
+    const AdamBounds& b = bounds[i];
     (*x)[i] = std::clamp((*x)[i] - lr * b.range() * m_hat / (std::sqrt(v_hat) + kEpsilon), b.lower, b.upper);
   }
 }
@@ -69,28 +106,32 @@ SolveResult SolveAdam(const Experiment& e, const AdamOptions& o, uint64_t seed, 
   const double budget = time_budget > 0.0 ? time_budget : o.default_budget;
   const PixelSampler sampler(e.pool, PixelSampling::kUniform);
   Rng rng(HashSeed(seed, {0x21}));
-  FurParams<double> x = e.init;
-  AdamMoments moments;
+  AdamVector a(e, e.init, e.StartExposures());
+  AdamMoments moments(a.z.size());
+  Exposures exposure = e.StartExposures();
   for (int step = 0; o.steps <= 0 || step < o.steps; ++step) {
     if (Interrupted() || clock.Seconds() > budget) break;
+    const FurParams<double> x = a.Params();
     std::vector<PixelRef> pixels;
     for (const SampledPixel& s : sampler.Draw(o.batch, rng)) pixels.push_back(sampler.pixel(s.index));
     const PathRecords radiance = TracePixels(e, pixels, x, o.spp, HashSeed(seed, {0x22, uint64_t(step)}));
     const PathRecords derivative = TracePixels(e, pixels, x, o.deriv_spp, HashSeed(seed, {0x23, uint64_t(step)}));
-    std::array<double, kNumFurParams> grad{};
+    std::vector<double> grad(a.z.size(), 0.0);
     double loss = 0.0;
-    const bool finite = BatchGradient(e, pixels, radiance, derivative, x, step, &grad, &loss, &result.notes);
-    result.history.push_back({clock.Seconds(), loss, x});
+    const bool finite = BatchGradient(e, pixels, radiance, derivative, a, exposure, step, &grad, &loss, &result.notes);
+    result.history.push_back({clock.Seconds(), loss, x, exposure});
     if (step % 10 == 0) PrintProgress("adam", step, loss, clock.Seconds());
     if (!finite) {
       AddNote(&result.notes, "step " + std::to_string(step) + ": non-finite gradient rejected");
       continue;
     }
-    moments.Step(grad, step, AdamLearningRate(o, step), e.fixed, &x);
+    moments.Step(grad, step, AdamLearningRate(o, step), a.bounds, a.free, &a.z);
+    exposure = a.ExposuresOf(e, exposure);
     ++result.iterations;
   }
   result.interrupted = Interrupted();
-  result.params = x;
+  result.params = a.Params();
+  result.exposure = exposure;
   result.wall_seconds = clock.Seconds();
   return result;
 }

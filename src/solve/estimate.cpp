@@ -46,6 +46,11 @@ RunRecord Record(const Experiment& e, const EstimateOptions& o, const SolveResul
   r.image_rel_mse = ev.image_rel_mse;
   r.init_image_rel_mse = ev.init_image_rel_mse;
   r.error_map_max = ev.error_map_max;
+  r.views = e.ViewNames();
+  r.exposure = result.exposure;
+  for (int g : e.view_group) r.exposure_fitted.push_back(e.exposure_groups[g].fitted);
+  r.exposure_uncertainty = ev.uncertainty.exposure_sd;
+  r.exposure_uncertainty.resize(r.views.size());
   r.wall_seconds = result.wall_seconds;
   r.iterations = result.iterations;
   r.interrupted = result.interrupted || ev.interrupted || Interrupted();
@@ -119,7 +124,7 @@ RunRecord Estimate(const Experiment& e, const EstimateOptions& o) {
   const std::filesystem::path out(o.out_dir);
   Evaluation ev;
   if (!result.interrupted) {
-    ev = EvaluateEstimate(e, result.params, o.evaluation, o.lm.deriv_spp, o.seed, out, &result.notes);
+    ev = EvaluateEstimate(e, result.params, result.exposure, o.evaluation, o.lm.deriv_spp, o.seed, out, &result.notes);
   }
   if (!ev.uncertainty.undetermined.empty()) {
     std::fprintf(stderr,
@@ -131,6 +136,12 @@ RunRecord Estimate(const Experiment& e, const EstimateOptions& o) {
   const RunRecord record = Record(e, o, result, ev);
   WriteRunRecord(out, record);
   const std::string rel_mse = record.image_rel_mse ? nlohmann::json(*record.image_rel_mse).dump() : "not evaluated";
+  for (size_t v = 0; v < record.views.size() && e.FitsExposure(); ++v) {
+    if (!record.exposure_fitted[v]) continue;
+    const auto& sd = record.exposure_uncertainty[v];
+    std::fprintf(stderr, "exposure of view '%s': %.6g%s\n", record.views[v].c_str(), record.exposure[v],
+                 sd ? (" +- " + std::to_string(*sd)).c_str() : " (uncertainty not computed)");
+  }
   std::fprintf(stderr, "%s: %d iterations in %.1f s%s; image_rel_mse %s; wrote %s\n",
                std::string(SolverName(o.solver)).c_str(), record.iterations, record.wall_seconds,
                record.interrupted ? " (interrupted)" : "", rel_mse.c_str(), (out / "result.json").string().c_str());

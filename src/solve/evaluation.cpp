@@ -18,12 +18,16 @@ void WriteViewImage(const Experiment& e, const fs::path& out, const std::string&
   WriteImage((out / ViewFile(e, stem, view, ".png")).string(), image);
 }
 
-// Renders and writes every view at p; returns the renders.
-std::vector<Image> RenderAndWrite(const Experiment& e, const FurParams<double>& p, int spp, const fs::path& out,
-                                  const std::string& stem, EffectEnergy* energy) {
+// Renders every view at p, scales it by its exposure and writes it; returns
+// the scaled renders.
+std::vector<Image> RenderAndWrite(const Experiment& e, const FurParams<double>& p, const Exposures& exposure, int spp,
+                                  const fs::path& out, const std::string& stem, EffectEnergy* energy) {
   std::vector<Image> images;
   for (size_t v = 0; v < e.targets.size(); ++v) {
     images.push_back(RenderViewAt(e, int(v), p, spp, kEvalSeed, stem.c_str(), energy));
+    if (exposure[v] != 1.0) {
+      for (float& value : images.back().pixels) value = float(exposure[v] * value);
+    }
     WriteViewImage(e, out, stem, int(v), images.back());
   }
   return images;
@@ -31,14 +35,19 @@ std::vector<Image> RenderAndWrite(const Experiment& e, const FurParams<double>& 
 
 double RelMse(const Experiment& e, const std::vector<Image>& images) {
   RelativeErrorSum sum;
-  for (size_t v = 0; v < images.size(); ++v) sum.Add(images[v], e.targets[v]);
+  for (size_t v = 0; v < images.size(); ++v) sum.Add(images[v], e.targets[v], e.masks[v]);
   return sum.Mean();
 }
 
-// error.png per view, on one scale; returns the scale's top.
+// error.png per view, on one scale (masked pixels 0); returns the scale's top.
 double WriteErrorMaps(const Experiment& e, const std::vector<Image>& images, const fs::path& out) {
   std::vector<std::vector<double>> maps;
-  for (size_t v = 0; v < images.size(); ++v) maps.push_back(RelativeErrorMap(images[v], e.targets[v]));
+  for (size_t v = 0; v < images.size(); ++v) {
+    maps.push_back(RelativeErrorMap(images[v], e.targets[v]));
+    for (size_t k = 0; k < e.masks[v].size(); ++k) {
+      if (!e.masks[v][k]) maps.back()[k] = 0.0;
+    }
+  }
   const double max = ErrorMapScale(maps);
   for (size_t v = 0; v < maps.size(); ++v) {
     const Image& t = e.targets[v];
@@ -49,11 +58,11 @@ double WriteErrorMaps(const Experiment& e, const std::vector<Image>& images, con
 
 // image_rel_mse at p, with the renders written; null (and a note) when a
 // render has a non-finite pixel.
-std::optional<std::vector<Image>> Evaluate(const Experiment& e, const FurParams<double>& p, int spp,
-                                           const fs::path& out, const std::string& stem, EffectEnergy* energy,
+std::optional<std::vector<Image>> Evaluate(const Experiment& e, const FurParams<double>& p, const Exposures& exposure,
+                                           int spp, const fs::path& out, const std::string& stem, EffectEnergy* energy,
                                            std::vector<std::string>* notes) {
   try {
-    return RenderAndWrite(e, p, spp, out, stem, energy);
+    return RenderAndWrite(e, p, exposure, spp, out, stem, energy);
   } catch (const NonFiniteRender& err) {
     AddNote(notes, std::string(err.what()) + "; not written");
     return std::nullopt;
@@ -71,23 +80,25 @@ void WriteTargets(const Experiment& e, const fs::path& out) {
   for (size_t v = 0; v < e.targets.size(); ++v) WriteViewImage(e, out, "target", int(v), e.targets[v]);
 }
 
-Evaluation EvaluateEstimate(const Experiment& e, const FurParams<double>& estimate, const EvaluationOptions& o,
-                            int deriv_spp, uint64_t seed, const fs::path& out, std::vector<std::string>* notes) {
+Evaluation EvaluateEstimate(const Experiment& e, const FurParams<double>& estimate, const Exposures& exposure,
+                            const EvaluationOptions& o, int deriv_spp, uint64_t seed, const fs::path& out,
+                            std::vector<std::string>* notes) {
   Evaluation ev;
+  ev.uncertainty.exposure_sd.resize(exposure.size());
   try {
     if (o.render_initial) {
       const int initial_spp = std::min(o.eval_spp, o.initial_spp);
-      if (auto images = Evaluate(e, e.init, initial_spp, out, "initial", nullptr, notes)) {
+      if (auto images = Evaluate(e, e.init, e.StartExposures(), initial_spp, out, "initial", nullptr, notes)) {
         ev.init_image_rel_mse = RelMse(e, *images);
       }
     }
     EffectEnergy energy;
-    if (auto images = Evaluate(e, estimate, o.eval_spp, out, "estimate", &energy, notes)) {
+    if (auto images = Evaluate(e, estimate, exposure, o.eval_spp, out, "estimate", &energy, notes)) {
       ev.image_rel_mse = RelMse(e, *images);
       ev.energy = energy;
       ev.error_map_max = WriteErrorMaps(e, *images, out);
     }
-    if (o.uncertainty) ev.uncertainty = EstimateUncertainty(e, estimate, deriv_spp, seed, notes);
+    if (o.uncertainty) ev.uncertainty = EstimateUncertainty(e, estimate, exposure, deriv_spp, seed, notes);
   } catch (const Interruption&) {
     ev.interrupted = true;
   }

@@ -26,9 +26,11 @@ struct Evaluation {
 // Writes initial.*, estimate.* and error.png (per view: <stem>_<view>.* when
 // the scene has several). Non-finite renders are not written; a note names
 // the pixel. The uncertainty uses `deriv_spp` paths per pixel.
-Evaluation EvaluateEstimate(const Experiment& e, const FurParams<double>& estimate, const EvaluationOptions& options,
-                            int deriv_spp, uint64_t seed, const std::filesystem::path& out,
-                            std::vector<std::string>* notes);
+// Each view's render is scaled by its exposure (the estimate's, or the
+// start's for initial.*); masked pixels do not count in image_rel_mse.
+Evaluation EvaluateEstimate(const Experiment& e, const FurParams<double>& estimate, const Exposures& exposure,
+                            const EvaluationOptions& options, int deriv_spp, uint64_t seed,
+                            const std::filesystem::path& out, std::vector<std::string>* notes);
 
 // target.exr/png per view.
 void WriteTargets(const Experiment& e, const std::filesystem::path& out);

@@ -35,14 +35,16 @@ std::string ReadText(const std::string& path) {
   return ss.str();
 }
 
-// The target's mean over the 3x3 pixels around (x, y) (PixelRef::level).
-double Level(const Image& t, int x, int y) {
+// The target's mean over the 3x3 pixels around (x, y) that count
+// (PixelRef::level).
+double Level(const Experiment& e, int view, int x, int y) {
+  const Image& t = e.targets[view];
   double sum = 0.0;
   int n = 0;
   for (int dy = -1; dy <= 1; ++dy) {
     for (int dx = -1; dx <= 1; ++dx) {
       const int xx = x + dx, yy = y + dy;
-      if (xx < 0 || yy < 0 || xx >= t.width || yy >= t.height) continue;
+      if (xx < 0 || yy < 0 || xx >= t.width || yy >= t.height || !e.Counts(view, xx, yy)) continue;
       sum += t.at(xx, yy, 0);
       ++n;
     }
@@ -50,22 +52,22 @@ double Level(const Image& t, int x, int y) {
   return sum / n;
 }
 
-// Pixels whose camera rays can reach a fibre (16 stratified rays); the others
-// see only the background, whatever the parameters.
+// Pixels that count and whose camera rays can reach a fibre (16 stratified
+// rays); the others see only the background, whatever the parameters.
 std::vector<PixelRef> CoveredPixels(const Experiment& e) {
   std::vector<PixelRef> pool;
   for (size_t v = 0; v < e.setup.scene.views.size(); ++v) {
     const Camera& cam = e.setup.scene.views[v].camera;
     for (int y = 0; y < cam.height; ++y) {
       for (int x = 0; x < cam.width; ++x) {
+        if (!e.Counts(int(v), x, y)) continue;
         bool covered = false;
         for (int k = 0; k < 16 && !covered; ++k) {
           const Ray r = cam.GenerateRay(x + (k % 4 + 0.5) / 4.0, y + (k / 4 + 0.5) / 4.0);
           covered = e.setup.fibers->Intersect(r.origin.cast<float>(), r.dir.cast<float>()).has_value();
         }
         if (!covered) continue;
-        const Image& t = e.targets[v];
-        pool.push_back({int(v), x, y, double(t.at(x, y, 0)), Level(t, x, y)});
+        pool.push_back({int(v), x, y, double(e.targets[v].at(x, y, 0)), Level(e, int(v), x, y)});
       }
     }
   }
@@ -117,9 +119,11 @@ void LoadTargets(const ExperimentOptions& o, Experiment* e) {
     const std::string path = !o.target_path.empty() ? o.target_path : view.target_path;
     if (!path.empty()) {
       try {
-        e->targets.push_back(ReadLuminanceImage(path, view.camera.width, view.camera.height));
+        e->targets.push_back(ReadTargetImage(path, view.camera.width, view.camera.height, view.color_space));
       } catch (const ImageError& err) {
-        throw InputError(err.what());
+        const std::string key = !o.target_path.empty() ? std::string("--target")
+                                                        : e->setup.scene.path + ": views[" + std::to_string(v) + "].target";
+        throw InputError(key + ": " + err.what());
       }
       continue;
     }
@@ -159,7 +163,56 @@ void FreezeUnshown(Experiment* e) {
   std::sort(e->fixed.begin(), e->fixed.end());
 }
 
+// Each view's mask; a bad one is named by its key.
+void LoadMasks(Experiment* e) {
+  for (size_t v = 0; v < e->setup.scene.views.size(); ++v) {
+    const View& view = e->setup.scene.views[v];
+    if (view.mask_path.empty()) {
+      e->masks.emplace_back();
+      continue;
+    }
+    try {
+      e->masks.push_back(ReadMask(view.mask_path, view.camera.width, view.camera.height));
+    } catch (const ImageError& err) {
+      throw InputError(e->setup.scene.path + ": views[" + std::to_string(v) + "].mask: " + err.what());
+    }
+  }
+}
+
+// One group per fitted exposure_group, and one per view of fixed exposure.
+void GroupExposures(Experiment* e) {
+  for (size_t v = 0; v < e->setup.scene.views.size(); ++v) {
+    const View& view = e->setup.scene.views[v];
+    int g = -1;
+    for (size_t k = 0; k < e->exposure_groups.size() && view.fit_exposure; ++k) {
+      if (e->exposure_groups[k].fitted && e->exposure_groups[k].name == view.exposure_group) g = int(k);
+    }
+    if (g < 0) {
+      e->exposure_groups.push_back({view.fit_exposure ? view.exposure_group : view.name, view.fit_exposure,
+                                    view.exposure, {}});
+      g = int(e->exposure_groups.size()) - 1;
+    }
+    e->exposure_groups[g].views.push_back(int(v));
+    e->view_group.push_back(g);
+  }
+}
+
 }  // namespace
+
+bool Experiment::Counts(int view, int x, int y) const {
+  const std::vector<bool>& mask = masks[view];
+  return mask.empty() || mask[size_t(y) * setup.scene.views[view].camera.width + x];
+}
+
+bool Experiment::FitsExposure() const {
+  return std::any_of(exposure_groups.begin(), exposure_groups.end(), [](const ExposureGroup& g) { return g.fitted; });
+}
+
+Exposures Experiment::StartExposures() const {
+  Exposures x;
+  for (int g : view_group) x.push_back(exposure_groups[g].start);
+  return x;
+}
 
 std::vector<std::string> Experiment::ViewNames() const {
   std::vector<std::string> names;
@@ -174,7 +227,9 @@ std::string Experiment::DescribePixel(const PixelRef& px) const {
 
 size_t Experiment::NumPixels() const {
   size_t n = 0;
-  for (const Image& t : targets) n += t.pixels.size();
+  for (size_t v = 0; v < targets.size(); ++v) {
+    n += masks[v].empty() ? targets[v].pixels.size() : size_t(std::count(masks[v].begin(), masks[v].end(), true));
+  }
   return n;
 }
 
@@ -200,6 +255,8 @@ Experiment SetUpExperiment(const ExperimentOptions& o) {
                                                      e.setup.render_settings));
   }
   LoadTargets(o, &e);
+  LoadMasks(&e);
+  GroupExposures(&e);
   e.pool = CoveredPixels(e);
   if (e.pool.empty()) throw InputError(scene_path + ": the groom covers no pixel of any view");
   return e;

@@ -14,6 +14,7 @@
 #include "render/path_record.h"
 #include "render/path_tracer.h"
 #include "render/scene_setup.h"
+#include "solve/exposure.h"
 #include "solve/options.h"
 
 namespace hairceres {
@@ -29,11 +30,19 @@ struct Experiment {
   std::vector<int> frozen_by_effects;  // shown by no simulated effect
   bool is_default = false;
   std::string target_cache_note;       // where the rendered target came from
+  std::vector<std::vector<bool>> masks;  // per view, row-major; empty: every pixel counts
+  std::vector<ExposureGroup> exposure_groups;
+  std::vector<int> view_group;         // per view: its exposure group
+
+  // Whether the pixel counts (its view's mask).
+  bool Counts(int view, int x, int y) const;
+  bool FitsExposure() const;
+  Exposures StartExposures() const;
 
   std::vector<std::string> ViewNames() const;
   // "view 'front' pixel (12, 30)".
   std::string DescribePixel(const PixelRef& pixel) const;
-  // Pixels of all views together.
+  // Pixels that count, of all views together.
   size_t NumPixels() const;
 };
 

@@ -38,60 +38,145 @@ ceres::Solver::Options SubsetSolverOptions(const LmOptions& o, int threads) {
   return options;
 }
 
-// The subset's residual blocks on y, from the value and variation paths
-// traced at x; returns the subset's relative error at x. (t - I_V)^2 would
-// estimate (t - I)^2 + Var I_V; (t - I_V)(t - I_A), of independent sets, is
-// unbiased for (t - I)^2.
-double AddSubsetResiduals(const Experiment& e, const std::vector<SampledPixel>& drawn,
-                          const std::vector<PixelRef>& pixels, const PathRecords& value_paths,
-                          const PathRecords& variation_paths, const FurParams<double>& x, const std::string& iteration,
-                          NonFiniteLog* non_finite, ceres::Problem* problem, double* y,
-                          std::vector<std::string>* notes) {
+// The subset's pixels with their two path sets' values at x.
+struct Subset {
+  std::vector<SampledPixel> drawn;
+  std::vector<PixelRef> pixels;
+  PathRecords value_paths, variation_paths;
+  std::vector<double> value, variation_at_x;  // I_V(x), I_A(x)
+};
+
+// The fitted groups' log exposures, one Ceres block of size 1 each (their
+// addresses stay put: the vector is sized once).
+struct ExposureBlocks {
+  std::vector<int> block_of_group;  // -1: the group is fixed
+  std::vector<double> log_value;
+
+  ExposureBlocks(const Experiment& e, const Exposures& exposure) {
+    for (const ExposureGroup& g : e.exposure_groups) {
+      block_of_group.push_back(g.fitted ? int(log_value.size()) : -1);
+      if (g.fitted) log_value.push_back(std::log(exposure[g.views.front()]));
+    }
+  }
+  double* Block(const Experiment& e, int view) {
+    const int b = block_of_group[e.view_group[view]];
+    return b < 0 ? nullptr : &log_value[b];
+  }
+  Exposures Values(const Experiment& e, const Exposures& fixed) const {
+    Exposures out = fixed;
+    for (size_t v = 0; v < out.size(); ++v) {
+      const int b = block_of_group[e.view_group[v]];
+      if (b >= 0) out[v] = std::exp(log_value[b]);
+    }
+    return out;
+  }
+};
+
+// A fitted group's first exposure: the least-squares scale of the subset's
+// renders onto the target at the start, so that a photo's scale does not
+// cost the first outer iterations.
+void FitInitialExposures(const Experiment& e, const Subset& s, Exposures* exposure) {
+  for (size_t group = 0; group < e.exposure_groups.size(); ++group) {
+    const ExposureGroup& g = e.exposure_groups[group];
+    if (!g.fitted) continue;
+    double tv = 0.0, vv = 0.0;
+    for (size_t j = 0; j < s.pixels.size(); ++j) {
+      if (e.view_group[s.pixels[j].view] != int(group)) continue;
+      const double w = s.drawn[j].weight * RelativeWeight(s.pixels[j].level);
+      if (!std::isfinite(s.value[j])) continue;
+      tv += w * s.pixels[j].target * s.value[j];
+      vv += w * s.value[j] * s.value[j];
+    }
+    if (!(vv > 0.0) || !(tv > 0.0)) continue;
+    const double scale = std::clamp(tv / vv, kMinExposure, kMaxExposure);
+    for (int v : g.views) (*exposure)[v] = scale;
+  }
+}
+
+// The subset's residual blocks on y and the fitted exposures, from the value
+// and variation paths traced at x; returns the subset's relative error at x.
+// (t - s I_V)^2 would estimate (t - s I)^2 + s^2 Var I_V; (t - s I_V)(t - s
+// I_A), of independent sets, is unbiased for (t - s I)^2.
+double AddSubsetResiduals(const Experiment& e, const Subset& s, const Exposures& exposure,
+                          const std::string& iteration, NonFiniteLog* non_finite, ceres::Problem* problem, double* y,
+                          ExposureBlocks* blocks, std::vector<std::string>* notes) {
   double loss = 0.0;
-  for (size_t j = 0; j < pixels.size(); ++j) {
-    const double value = ReplayPath(*value_paths[j], x, e.setup.config);
-    const double variation_at_x = ReplayPath(*variation_paths[j], x, e.setup.config);
-    const double t = pixels[j].target;
+  for (size_t j = 0; j < s.pixels.size(); ++j) {
+    const PixelRef& px = s.pixels[j];
+    const double value = s.value[j], variation_at_x = s.variation_at_x[j];
+    const double t = px.target, scale = exposure[px.view];
     // The metric's weight at the target's level (PixelRef::level).
-    const double weight = drawn[j].weight * RelativeWeight(pixels[j].level) / double(pixels.size());
-    const double term = weight * (t - value) * (t - variation_at_x);
+    const double weight = s.drawn[j].weight * RelativeWeight(px.level) / double(s.pixels.size());
+    const double term = weight * (t - scale * value) * (t - scale * variation_at_x);
     if (!std::isfinite(term)) {
-      AddNote(notes, iteration + e.DescribePixel(pixels[j]) +
+      AddNote(notes, iteration + e.DescribePixel(px) +
                          " has a non-finite estimate or error at the current parameters (value " +
-                         std::to_string(value) + ", " + std::to_string(variation_at_x) +
-                         "); left out of this subset");
+                         std::to_string(value) + ", " + std::to_string(variation_at_x) + "); left out of this subset");
       continue;
     }
     loss += term;
-    problem->AddResidualBlock(new PixelResidual(variation_paths[j], t + variation_at_x - value, std::sqrt(weight),
-                                                e.setup.config, pixels[j], non_finite),
-                              nullptr, y);
+    // r(x) = t - s (I_V(x_k) + I_A(x) - I_A(x_k)).
+    if (double* log_exposure = blocks->Block(e, px.view)) {
+      problem->AddResidualBlock(new ExposedPixelResidual(s.variation_paths[j], t, value - variation_at_x,
+                                                         std::sqrt(weight), e.setup.config, px, non_finite),
+                                nullptr, y, log_exposure);
+    } else {
+      problem->AddResidualBlock(new PixelResidual(s.variation_paths[j], t / scale + variation_at_x - value,
+                                                  std::sqrt(weight) * scale, e.setup.config, px, non_finite),
+                                nullptr, y);
+    }
   }
   return loss;
+}
+
+// The fitted exposures' bounds in log space, within the box around their
+// current values.
+void BoundExposures(ceres::Problem* problem, ExposureBlocks* blocks, double step_limit) {
+  const double lo = std::log(kMinExposure), hi = std::log(kMaxExposure);
+  for (double& v : blocks->log_value) {
+    if (!problem->HasParameterBlock(&v)) continue;
+    const double reach = step_limit > 0.0 ? step_limit * (hi - lo) : hi - lo;
+    problem->SetParameterLowerBound(&v, 0, std::max(lo, v - reach));
+    problem->SetParameterUpperBound(&v, 0, std::min(hi, v + reach));
+  }
+}
+
+Subset DrawAndTrace(const Experiment& e, const LmOptions& o, const PixelSampler& sampler, Rng& rng, uint64_t seed,
+                    int k, const FurParams<double>& x) {
+  Subset s;
+  s.drawn = sampler.Draw(o.pixels, rng);
+  for (const SampledPixel& d : s.drawn) s.pixels.push_back(sampler.pixel(d.index));
+  s.value_paths = TracePixels(e, s.pixels, x, o.spp, HashSeed(seed, {0x12, uint64_t(k)}));
+  s.variation_paths = TracePixels(e, s.pixels, x, o.deriv_spp, HashSeed(seed, {0x13, uint64_t(k)}));
+  for (size_t j = 0; j < s.pixels.size(); ++j) {
+    s.value.push_back(ReplayPath(*s.value_paths[j], x, e.setup.config));
+    s.variation_at_x.push_back(ReplayPath(*s.variation_paths[j], x, e.setup.config));
+  }
+  return s;
 }
 
 }  // namespace
 
 LmOuterStep LmOuterIteration(const Experiment& e, const LmOptions& o, const PixelSampler& sampler, Rng& rng,
-                             uint64_t seed, int k, const FurParams<double>& x, std::vector<std::string>* notes) {
+                             uint64_t seed, int k, const FurParams<double>& x, const Exposures& exposure,
+                             std::vector<std::string>* notes) {
   LmOuterStep out;
-  const std::vector<SampledPixel> drawn = sampler.Draw(o.pixels, rng);
-  std::vector<PixelRef> pixels;
-  for (const SampledPixel& s : drawn) pixels.push_back(sampler.pixel(s.index));
   const Stopwatch trace_clock;
-  const PathRecords value_paths = TracePixels(e, pixels, x, o.spp, HashSeed(seed, {0x12, uint64_t(k)}));
-  const PathRecords variation_paths = TracePixels(e, pixels, x, o.deriv_spp, HashSeed(seed, {0x13, uint64_t(k)}));
+  const Subset subset = DrawAndTrace(e, o, sampler, rng, seed, k, x);
   out.trace_seconds = trace_clock.Seconds();
+  Exposures at_x = exposure;
+  if (k == 0) FitInitialExposures(e, subset, &at_x);
 
   ceres::Problem problem;
   FurParams<double> y = x;
+  ExposureBlocks blocks(e, at_x);
   NonFiniteLog non_finite;
   const std::string iteration = "outer iteration " + std::to_string(k) + ": ";
-  out.loss = AddSubsetResiduals(e, drawn, pixels, value_paths, variation_paths, x, iteration, &non_finite, &problem,
-                                y.v.data(), notes);
+  out.loss = AddSubsetResiduals(e, subset, at_x, iteration, &non_finite, &problem, y.v.data(), &blocks, notes);
   // The box: replayed paths stay good estimators only near the parameters
   // they were traced at.
   ConfigureFurParameterBlock(&problem, y.v.data(), e.fixed, o.step_limit);
+  BoundExposures(&problem, &blocks, o.step_limit);
   ceres::Solver::Options options = SubsetSolverOptions(o, e.setup.threads);
   StopOnInterrupt stop;
   options.callbacks.push_back(&stop);
@@ -110,8 +195,10 @@ LmOuterStep LmOuterIteration(const Experiment& e, const LmOptions& o, const Pixe
           << summary.final_cost;
   if (summary.termination_type == ceres::USER_FAILURE) AddNote(notes, iteration + summary.message);
   for (double v : y.v) out.finite = out.finite && std::isfinite(v);
+  for (double v : blocks.log_value) out.finite = out.finite && std::isfinite(v);
   if (!out.finite) AddNote(notes, iteration + "non-finite step rejected");
   out.step = out.finite ? y : x;
+  out.exposure = out.finite ? blocks.Values(e, at_x) : at_x;
   return out;
 }
 
@@ -144,22 +231,39 @@ FurParams<double> TailAverage(const std::vector<FurParams<double>>& iterates, co
   return mean;
 }
 
+Exposures TailAverageExposures(const std::vector<Exposures>& iterates, const Exposures& start) {
+  const int n = int(iterates.size());
+  if (n == 0) return start;
+  const int tail = std::max(1, n / 3);
+  Exposures mean(start.size());
+  for (size_t v = 0; v < start.size(); ++v) {
+    double sum = 0.0;  // in log space, where LM steps
+    for (int j = n - tail; j < n; ++j) sum += std::log(iterates[j][v]);
+    mean[v] = std::exp(sum / tail);
+  }
+  return mean;
+}
+
 SolveResult SolveLm(const Experiment& e, const LmOptions& o, uint64_t seed, double time_budget) {
   SolveResult result;
   const Stopwatch clock;
   const PixelSampler sampler(e.pool, o.sampling);
   Rng rng(HashSeed(seed, {0x11}));
   FurParams<double> x = e.init;
+  Exposures exposure = e.StartExposures();
   std::vector<FurParams<double>> iterates;
+  std::vector<Exposures> exposure_iterates;
   for (int k = 0; k < o.max_outer; ++k) {
     if (Interrupted()) break;
     if (time_budget > 0.0 && clock.Seconds() > time_budget) break;
-    const LmOuterStep step = LmOuterIteration(e, o, sampler, rng, seed, k, x, &result.notes);
-    result.history.push_back({clock.Seconds(), step.loss, x});
+    const LmOuterStep step = LmOuterIteration(e, o, sampler, rng, seed, k, x, exposure, &result.notes);
+    result.history.push_back({clock.Seconds(), step.loss, x, exposure});
     PrintProgress("lm", k, step.loss, clock.Seconds());
     if (!step.finite) continue;
     x = step.step;
+    exposure = step.exposure;
     iterates.push_back(x);
+    exposure_iterates.push_back(exposure);
     ++result.iterations;
     if (TailHasSettled(iterates, e.fixed, o.settle_window, o.settle_tolerance)) {
       AddNote(&result.notes, "settled after " + std::to_string(k + 1) + " outer iterations");
@@ -168,6 +272,7 @@ SolveResult SolveLm(const Experiment& e, const LmOptions& o, uint64_t seed, doub
   }
   result.interrupted = Interrupted();
   result.params = TailAverage(iterates, e.init, e.fixed);
+  result.exposure = TailAverageExposures(exposure_iterates, e.StartExposures());
   result.wall_seconds = clock.Seconds();
   return result;
 }

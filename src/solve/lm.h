@@ -11,7 +11,9 @@
 //   r(x) = t - I_V(x_k) - (I_A(x) - I_A(x_k)).
 // Its gradient at x_k is unbiased, so the truth is a fixed point of the outer
 // iteration; the noise of I_A(x) - I_A(x_k) vanishes at x_k and acts only as a
-// trust region. docs/estimator.md has the measurements behind each setting.
+// trust region. A fitted exposure s scales the render, r = t - s (...), and
+// is a second parameter block in log space (solve/exposure.h).
+// docs/estimator.md has the measurements behind each setting.
 #pragma once
 
 #include <cstdint>
@@ -27,17 +29,20 @@ namespace hairceres {
 
 SolveResult SolveLm(const Experiment& e, const LmOptions& options, uint64_t seed, double time_budget);
 
-// One outer iteration k from x: draws the subset from `sampler` with `rng`,
-// traces, solves. `step` is x when no step was taken.
+// One outer iteration k from x (and the views' exposures): draws the subset
+// from `sampler` with `rng`, traces, solves. `step` is x when no step was
+// taken. The first iteration (k = 0) starts each fitted exposure from the
+// least-squares scale of the subset's renders onto the target.
 struct LmOuterStep {
   FurParams<double> step;
+  Exposures exposure;            // per view, after the step
   bool finite = true;            // false: the step was non-finite and is rejected
   double loss = 0.0;             // the subset's variance-corrected relative error at x
   double trace_seconds = 0.0;
   double solve_seconds = 0.0;
 };
 LmOuterStep LmOuterIteration(const Experiment& e, const LmOptions& options, const PixelSampler& sampler,
-                             Rng& rng, uint64_t seed, int k, const FurParams<double>& x,
+                             Rng& rng, uint64_t seed, int k, const FurParams<double>& x, const Exposures& exposure,
                              std::vector<std::string>* notes);
 
 // The stopping rule: the iterates scatter around the solution with the
@@ -50,5 +55,7 @@ bool TailHasSettled(const std::vector<FurParams<double>>& iterates, const std::v
 // bounds; fixed parameters keep init's values bit for bit; init if none.
 FurParams<double> TailAverage(const std::vector<FurParams<double>>& iterates, const FurParams<double>& init,
                               const std::vector<int>& fixed);
+// The same for the exposures, in log space (where LM steps); `start` if none.
+Exposures TailAverageExposures(const std::vector<Exposures>& iterates, const Exposures& start);
 
 }  // namespace hairceres

@@ -27,8 +27,7 @@ double ProbeLoss(const std::vector<double>& targets, const std::vector<double>& 
   return used > 0 ? covered_fraction * sum / used : std::numeric_limits<double>::quiet_NaN();
 }
 
-std::vector<double> ProbeLosses(const Experiment& e, const std::vector<FurParams<double>>& points,
-                                const ProbeOptions& probe) {
+std::vector<double> ProbeLosses(const Experiment& e, const std::vector<Solution>& points, const ProbeOptions& probe) {
   const PixelSampler sampler(e.pool, PixelSampling::kUniform);
   Rng rng(HashSeed(probe.seed, {0x41}));
   std::vector<PixelRef> pixels;
@@ -40,14 +39,17 @@ std::vector<double> ProbeLosses(const Experiment& e, const std::vector<FurParams
   const double covered_fraction = double(e.pool.size()) / double(e.NumPixels());
   std::vector<double> losses, first(pixels.size()), second(pixels.size());
   tbb::task_arena arena(e.setup.threads);
-  for (const FurParams<double>& p : points) {
+  for (const Solution& point : points) {
     if (Interrupted()) throw Interruption("probe interrupted");
+    const FurParams<double>& p = point.params;
+    const Exposures exposure = point.exposure.empty() ? e.StartExposures() : point.exposure;
     const PathRecords a = TracePixels(e, pixels, p, probe.spp, HashSeed(probe.seed, {0x42}));
     const PathRecords b = TracePixels(e, pixels, p, probe.spp, HashSeed(probe.seed, {0x43}));
     arena.execute([&] {
       tbb::parallel_for(size_t(0), pixels.size(), [&](size_t j) {
-        first[j] = ReplayPath(*a[j], p, e.setup.config);
-        second[j] = ReplayPath(*b[j], p, e.setup.config);
+        const double s = exposure[pixels[j].view];
+        first[j] = s * ReplayPath(*a[j], p, e.setup.config);
+        second[j] = s * ReplayPath(*b[j], p, e.setup.config);
       });
     });
     losses.push_back(ProbeLoss(targets, first, second, covered_fraction));

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "solve/experiment.h"
+#include "solve/solve_result.h"
 
 namespace hairceres {
 
@@ -21,9 +22,9 @@ struct ProbeOptions {
   uint64_t seed = 0x9be;
 };
 
-// The probe loss of each point. Throws Interruption on Ctrl-C.
-std::vector<double> ProbeLosses(const Experiment& e, const std::vector<FurParams<double>>& points,
-                                const ProbeOptions& probe);
+// The probe loss of each point (an empty exposure: the experiment's start
+// exposures). Throws Interruption on Ctrl-C.
+std::vector<double> ProbeLosses(const Experiment& e, const std::vector<Solution>& points, const ProbeOptions& probe);
 
 // The loss from the pixels' targets and their two independent estimates;
 // pixels with a non-finite term are left out (NaN if none is left).

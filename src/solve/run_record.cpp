@@ -78,6 +78,15 @@ json RunRecordToJson(const RunRecord& r) {
             {"iterations", r.iterations},
             {"interrupted", r.interrupted},
             {"history", "history.csv"}};
+  j["views"] = r.views;
+  j["exposure"] = json::object();
+  j["exposure_uncertainty"] = json::object();
+  j["exposure_fitted"] = json::array();
+  for (size_t v = 0; v < r.views.size(); ++v) {
+    j["exposure"][r.views[v]] = r.exposure[v];
+    j["exposure_uncertainty"][r.views[v]] = OptionalJson(r.exposure_uncertainty[v]);
+    if (r.exposure_fitted[v]) j["exposure_fitted"].push_back(r.views[v]);
+  }
   j["settings"] = r.settings;
   j["settings"]["fixed"] = r.fixed;
   j["effects"] = r.effects;
@@ -105,6 +114,14 @@ RunRecord RunRecordFromJson(const json& j, const std::string& source) {
     r.wall_seconds = j.at("wall_seconds").get<double>();
     r.iterations = j.at("iterations").get<int>();
     r.interrupted = j.at("interrupted").get<bool>();
+    // The views in the scene's order ("exposure" is keyed by name).
+    r.views = Names(j.value("views", json::array()));  // older records: none
+    const std::vector<std::string> fitted = Names(j.value("exposure_fitted", json::array()));
+    for (const std::string& view : r.views) {
+      r.exposure.push_back(j.at("exposure").at(view).get<double>());
+      r.exposure_fitted.push_back(std::find(fitted.begin(), fitted.end(), view) != fitted.end());
+      r.exposure_uncertainty.push_back(OptionalNumber(j.at("exposure_uncertainty"), view.c_str()));
+    }
     r.settings = j.at("settings");
     r.fixed = Names(r.settings.value("fixed", json::array()));
     r.settings.erase("fixed");
@@ -118,38 +135,51 @@ RunRecord RunRecordFromJson(const json& j, const std::string& source) {
   }
 }
 
-std::string HistoryCsv(const std::vector<HistoryRow>& history) {
+std::string HistoryCsv(const RunRecord& record) {
   std::ostringstream csv;
   // Full precision, so that frozen parameters read back bit-identical.
   csv << std::setprecision(17) << "seconds,loss";
   for (auto name : kFurParamNames) csv << "," << name;
+  for (size_t v = 0; v < record.views.size(); ++v) {
+    if (record.exposure_fitted[v]) csv << ",exposure_" << record.views[v];
+  }
   csv << "\n";
-  for (const HistoryRow& row : history) {
+  for (const HistoryRow& row : record.history) {
     csv << row.seconds << "," << row.loss;
     for (double v : row.params.v) csv << "," << v;
+    for (size_t v = 0; v < record.views.size(); ++v) {
+      if (record.exposure_fitted[v]) csv << "," << row.exposure[v];
+    }
     csv << "\n";
   }
   return csv.str();
 }
 
-std::vector<HistoryRow> ParseHistoryCsv(const std::string& text, const std::string& source) {
+std::vector<HistoryRow> ParseHistoryCsv(const std::string& text, const std::string& source, const RunRecord& record) {
   std::vector<HistoryRow> history;
   std::istringstream in(text);
   std::string line;
   std::getline(in, line);  // header
+  // The views of the exposure columns, in order.
+  std::vector<int> columns;
+  for (size_t v = 0; v < record.views.size(); ++v) {
+    if (record.exposure_fitted[v]) columns.push_back(int(v));
+  }
   while (std::getline(in, line)) {
     std::vector<double> cells;
     std::stringstream ss(line);
     std::string cell;
     while (std::getline(ss, cell, ',')) cells.push_back(std::strtod(cell.c_str(), nullptr));
-    if (cells.size() != 2 + kNumFurParams) throw std::runtime_error(source + ": malformed row");
-    history.push_back({cells[0], cells[1], FurParams<double>::FromArray(cells.data() + 2)});
+    if (cells.size() != 2 + kNumFurParams + columns.size()) throw std::runtime_error(source + ": malformed row");
+    HistoryRow row{cells[0], cells[1], FurParams<double>::FromArray(cells.data() + 2), record.exposure};
+    for (size_t c = 0; c < columns.size(); ++c) row.exposure[columns[c]] = cells[2 + kNumFurParams + c];
+    history.push_back(row);
   }
   return history;
 }
 
 void WriteRunRecord(const std::filesystem::path& folder, const RunRecord& record) {
-  WriteFileAtomically((folder / "history.csv").string(), HistoryCsv(record.history));
+  WriteFileAtomically((folder / "history.csv").string(), HistoryCsv(record));
   WriteFileAtomically((folder / "result.json").string(), RunRecordToJson(record).dump(2) + "\n");
 }
 
@@ -163,22 +193,25 @@ RunRecord ReadRunRecord(const std::filesystem::path& folder) {
   }
   RunRecord r = RunRecordFromJson(j, result_path.string());
   const std::filesystem::path history_path = folder / "history.csv";
-  r.history = ParseHistoryCsv(ReadFile(history_path), history_path.string());
+  r.history = ParseHistoryCsv(ReadFile(history_path), history_path.string(), r);
   return r;
 }
 
-FurParams<double> LoadParamsOrResult(const std::string& path) {
+Solution LoadParamsOrResult(const std::string& path) {
   try {
-    return LoadFurParams(path);
+    return {LoadFurParams(path), {}};
   } catch (const ParamError&) {
     std::ifstream in(path, std::ios::binary);
     std::stringstream text;
     text << in.rdbuf();
     const json j = json::parse(text.str(), nullptr, false);
-    if (j.is_object() && j.contains("solver") && j.contains("params")) {
-      return FurParamsFromJson(j["params"], path + " params");
+    if (!j.is_object() || !j.contains("solver") || !j.contains("params")) throw;
+    try {
+      const RunRecord r = RunRecordFromJson(j, path);
+      return {r.params, r.exposure};
+    } catch (const std::runtime_error& e) {
+      throw ParamError(e.what());
     }
-    throw;
   }
 }
 

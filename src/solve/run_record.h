@@ -29,6 +29,10 @@ struct RunRecord {
   std::array<std::optional<double>, kNumFurParams> uncertainty;  // null: fixed or undetermined
   std::optional<double> image_rel_mse, init_image_rel_mse;      // null: not evaluated
   std::optional<double> error_map_max;                          // the top of error.png's scale
+  std::vector<std::string> views;                               // the scene's view names
+  Exposures exposure;                          // per view: the estimate's (a fixed one as given)
+  std::vector<bool> exposure_fitted;           // per view
+  std::vector<std::optional<double>> exposure_uncertainty;  // per view: null where fixed
   double wall_seconds = 0.0;
   int iterations = 0;
   bool interrupted = false;
@@ -53,16 +57,19 @@ nlohmann::json RunRecordToJson(const RunRecord& record);
 // Throws std::runtime_error naming `source` when a key is missing or malformed.
 RunRecord RunRecordFromJson(const nlohmann::json& j, const std::string& source);
 
-std::string HistoryCsv(const std::vector<HistoryRow>& history);
-std::vector<HistoryRow> ParseHistoryCsv(const std::string& text, const std::string& source);
+// history.csv: seconds, loss, the ten parameters, and exposure_<view> for
+// each fitted view. Parsing fills each row's exposures from the columns, and
+// the fixed ones from the record.
+std::string HistoryCsv(const RunRecord& record);
+std::vector<HistoryRow> ParseHistoryCsv(const std::string& text, const std::string& source, const RunRecord& record);
 
 // result.json and history.csv in `folder`, each written atomically.
 void WriteRunRecord(const std::filesystem::path& folder, const RunRecord& record);
 // Throws std::runtime_error naming the file when either is missing or malformed.
 RunRecord ReadRunRecord(const std::filesystem::path& folder);
 
-// A parameter file, or a result.json (its estimate "params"). Throws
-// ParamError naming the file.
-FurParams<double> LoadParamsOrResult(const std::string& path);
+// A parameter file (exposures empty: the start's), or a result.json (its
+// estimate "params" and "exposure"). Throws ParamError naming the file.
+Solution LoadParamsOrResult(const std::string& path);
 
 }  // namespace hairceres

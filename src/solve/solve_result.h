@@ -5,19 +5,28 @@
 #include <vector>
 
 #include "render/fur_params.h"
+#include "solve/exposure.h"
 
 namespace hairceres {
 
+// An estimate: the ten parameters and each view's exposure.
+struct Solution {
+  FurParams<double> params;
+  Exposures exposure;  // per view; empty: the experiment's start exposures
+};
+
 // One logged iteration: when it ended (seconds since the solve began), the
-// solver's own loss, and the iterate it started from.
+// solver's own loss, and the iterate it started from (with its exposures).
 struct HistoryRow {
   double seconds = 0.0;
   double loss = 0.0;
   FurParams<double> params;
+  Exposures exposure;  // per view
 };
 
 struct SolveResult {
   FurParams<double> params;
+  Exposures exposure;  // per view
   std::vector<HistoryRow> history;
   int iterations = 0;
   double wall_seconds = 0.0;

@@ -20,10 +20,14 @@ namespace {
 
 using Jet10 = ceres::Jet<double, kNumFurParams>;
 
-// The covariance of y from `problem`, times the residuals' variance; nothing
-// when Ceres cannot compute it.
-std::optional<std::array<double, kNumFurParams * kNumFurParams>> ScaledCovariance(
-    ceres::Problem* problem, double* y, size_t num_free, int threads) {
+// The covariance blocks of y and of each exposure block from `problem`, times
+// the residuals' variance; nothing when Ceres cannot compute them.
+struct Covariances {
+  std::array<double, kNumFurParams * kNumFurParams> params;
+  std::vector<double> log_exposure;  // variances, per block
+};
+std::optional<Covariances> ScaledCovariance(ceres::Problem* problem, double* y, std::vector<double>* log_exposure,
+                                            size_t num_free, int threads) {
   double cost = 0.0;
   std::vector<double> residuals;
   ceres::CRSMatrix jacobian;
@@ -38,20 +42,27 @@ std::optional<std::array<double, kNumFurParams * kNumFurParams>> ScaledCovarianc
   cov_options.num_threads = threads;
   ceres::Covariance covariance(cov_options);
   std::vector<std::pair<const double*, const double*>> blocks = {{y, y}};
+  for (double& v : *log_exposure) blocks.push_back({&v, &v});
   if (!covariance.Compute(blocks, problem)) return std::nullopt;
-  std::array<double, kNumFurParams * kNumFurParams> c;
-  covariance.GetCovarianceBlock(y, y, c.data());
+  Covariances c;
+  covariance.GetCovarianceBlock(y, y, c.params.data());
+  for (double& v : *log_exposure) {
+    double var = 0.0;
+    covariance.GetCovarianceBlock(&v, &v, &var);
+    c.log_exposure.push_back(var);
+  }
   // Ceres assumes unit residual variance; scale by the residuals' own.
-  const double dof = std::max(1.0, double(residuals.size()) - double(num_free));
+  const double dof = std::max(1.0, double(residuals.size()) - double(num_free + log_exposure->size()));
   double rss = 0.0;
   for (double r : residuals) rss += r * r;
-  for (double& v : c) v *= rss / dof;
+  for (double& v : c.params) v *= rss / dof;
+  for (double& v : c.log_exposure) v *= rss / dof;
   return c;
 }
 
 // J^T J and its noise from each pixel's paths replayed one by one.
 PixelInformation Information(const Experiment& e, const std::vector<PixelRef>& pixels, const PathRecords& records,
-                             const FurParams<double>& p) {
+                             const FurParams<double>& p, const Exposures& exposure) {
   std::vector<PixelInformation> per_pixel(pixels.size());
   FurParams<Jet10> pj;
   for (int i = 0; i < kNumFurParams; ++i) pj[i] = Jet10(p[i], i);
@@ -61,7 +72,8 @@ PixelInformation Information(const Experiment& e, const std::vector<PixelRef>& p
     tbb::parallel_for(size_t(0), pixels.size(), [&](size_t j) {
       std::vector<Jet10> path_values;
       ReplayPath(*records[j], prepared, nullptr, &path_values);
-      per_pixel[j].AddPixel(path_values, RelativeWeight(pixels[j].level) / double(pixels.size()));
+      const double s = exposure[pixels[j].view];  // J = s dI/dx
+      per_pixel[j].AddPixel(path_values, s * s * RelativeWeight(pixels[j].level) / double(pixels.size()));
     });
   });
   PixelInformation information;
@@ -71,9 +83,10 @@ PixelInformation Information(const Experiment& e, const std::vector<PixelRef>& p
 
 }  // namespace
 
-Uncertainty EstimateUncertainty(const Experiment& e, const FurParams<double>& p, int deriv_spp, uint64_t seed,
-                                std::vector<std::string>* notes) {
+Uncertainty EstimateUncertainty(const Experiment& e, const FurParams<double>& p, const Exposures& exposure,
+                                int deriv_spp, uint64_t seed, std::vector<std::string>* notes) {
   Uncertainty u;
+  u.exposure_sd.resize(exposure.size());
   const PixelSampler sampler(e.pool, PixelSampling::kUniform);
   Rng rng(HashSeed(seed, {0x31}));
   const int count = std::min<int>(2048, int(e.pool.size()) * 4);
@@ -81,32 +94,52 @@ Uncertainty EstimateUncertainty(const Experiment& e, const FurParams<double>& p,
   for (const SampledPixel& s : sampler.Draw(count, rng)) pixels.push_back(sampler.pixel(s.index));
   const PathRecords records = TracePixels(e, pixels, p, deriv_spp, HashSeed(seed, {0x32}));
   FurParams<double> y = p;
+  std::vector<double> log_exposure;  // one block per fitted group, sized once
+  std::vector<int> block_of_group;
+  for (const ExposureGroup& g : e.exposure_groups) {
+    block_of_group.push_back(g.fitted ? int(log_exposure.size()) : -1);
+    if (g.fitted) log_exposure.push_back(std::log(exposure[g.views.front()]));
+  }
   ceres::Problem problem;
   NonFiniteLog non_finite;
   for (size_t j = 0; j < pixels.size(); ++j) {
-    const double scale = std::sqrt(RelativeWeight(pixels[j].level) / double(pixels.size()));
-    problem.AddResidualBlock(
-        new PixelResidual(records[j], pixels[j].target, scale, e.setup.config, pixels[j], &non_finite), nullptr,
-        y.v.data());
+    const PixelRef& px = pixels[j];
+    const double scale = std::sqrt(RelativeWeight(px.level) / double(pixels.size()));
+    const int b = block_of_group[e.view_group[px.view]];
+    if (b >= 0) {
+      problem.AddResidualBlock(
+          new ExposedPixelResidual(records[j], px.target, 0.0, scale, e.setup.config, px, &non_finite), nullptr,
+          y.v.data(), &log_exposure[b]);
+    } else {
+      const double s = exposure[px.view];
+      problem.AddResidualBlock(new PixelResidual(records[j], px.target / s, scale * s, e.setup.config, px, &non_finite),
+                               nullptr, y.v.data());
+    }
   }
   ConfigureFurParameterBlock(&problem, y.v.data(), e.fixed);
   const std::vector<int> free = FreeParameters(e.fixed);
-  if (free.empty()) return u;
-  const auto c = ScaledCovariance(&problem, y.v.data(), free.size(), e.setup.threads);
+  if (free.empty() && log_exposure.empty()) return u;
+  const auto c = ScaledCovariance(&problem, y.v.data(), &log_exposure, free.size(), e.setup.threads);
   if (!c) {
     // A non-finite pixel makes the covariance fail: say which one.
     if (non_finite.count() > 0) AddNote(notes, "uncertainty not computed: " + non_finite.Summary(e.ViewNames()));
     return u;
   }
   const std::array<std::optional<double>, kNumFurParams> widen =
-      JacobianNoiseFactors(Information(e, pixels, records, p), e.fixed);
+      JacobianNoiseFactors(Information(e, pixels, records, p, exposure), e.fixed);
   for (int i : free) {
-    const double var = (*c)[i * kNumFurParams + i];
+    const double var = c->params[i * kNumFurParams + i];
     if (!(var >= 0.0) || !std::isfinite(var) || !widen[i]) {
       u.undetermined.push_back(std::string(kFurParamNames[i]));
       continue;
     }
     u.sd[i] = std::sqrt(var) * *widen[i];
+  }
+  // An exposure's: s times its log's (not widened by the Jacobians' noise).
+  for (size_t v = 0; v < exposure.size(); ++v) {
+    const int b = block_of_group[e.view_group[v]];
+    if (b < 0 || !(c->log_exposure[b] >= 0.0) || !std::isfinite(c->log_exposure[b])) continue;
+    u.exposure_sd[v] = exposure[v] * std::sqrt(c->log_exposure[b]);
   }
   return u;
 }

@@ -19,11 +19,14 @@ namespace hairceres {
 struct Uncertainty {
   std::array<std::optional<double>, kNumFurParams> sd;
   std::vector<std::string> undetermined;  // names of the free parameters left null
+  std::vector<std::optional<double>> exposure_sd;  // per view: null where fixed (or not computed)
 };
 
-// `deriv_spp` paths per pixel on up to 2048 pixels; notes say why nothing was
+// `deriv_spp` paths per pixel on up to 2048 pixels, at p and the views'
+// exposures; fitted exposures are estimated jointly, so that the trade-off of
+// a scale against the absorptions widens both. Notes say why nothing was
 // computed (a non-finite pixel).
-Uncertainty EstimateUncertainty(const Experiment& e, const FurParams<double>& p, int deriv_spp, uint64_t seed,
-                                std::vector<std::string>* notes);
+Uncertainty EstimateUncertainty(const Experiment& e, const FurParams<double>& p, const Exposures& exposure,
+                                int deriv_spp, uint64_t seed, std::vector<std::string>* notes);
 
 }  // namespace hairceres

@@ -26,7 +26,8 @@ inline double RelativeSquaredError(double value, double target) {
 struct RelativeErrorSum {
   double sum = 0.0;
   size_t count = 0;
-  void Add(const Image& image, const Image& target);
+  // Only the pixels that `mask` keeps (empty: all).
+  void Add(const Image& image, const Image& target, const std::vector<bool>& mask = {});
   double Mean() const;
 };
 

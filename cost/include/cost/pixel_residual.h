@@ -68,4 +68,24 @@ class PixelResidual final : public ceres::SizedCostFunction<1, kNumFurParams> {
   NonFiniteLog* log_;
 };
 
+// A pixel whose render is scaled by a fitted exposure s = exp(log_s), the
+// second parameter block (one value; the photo's unknown scale):
+//   r = scale * (target - s * (I(x) + offset)),
+// with I(x) and its Jacobian from PixelResidual's replay (no maths twice) and
+// d r / d log_s = -scale * s * (I(x) + offset): the pixel value itself, no
+// extra paths. `offset` carries LM's decorrelation (I_V(x_k) - I_A(x_k)).
+class ExposedPixelResidual final : public ceres::SizedCostFunction<1, kNumFurParams, 1> {
+ public:
+  ExposedPixelResidual(std::shared_ptr<const PathRecord> record, double target, double offset, double scale,
+                       const BcsdfConfig& config, const PixelRef& pixel = {}, NonFiniteLog* log = nullptr);
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  PixelResidual luminance_;  // target 0, scale 1: residual -I(x), Jacobian -dI/dx
+  double target_, offset_, scale_;
+  PixelRef pixel_;
+  NonFiniteLog* log_;
+};
+
 }  // namespace hairceres

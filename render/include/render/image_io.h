@@ -78,6 +78,19 @@ Image ReadImage(const std::string& path);
 // pixel as (x, y), x to the right and y down from the top-left).
 Image ReadLuminanceImage(const std::string& path, int expected_width, int expected_height);
 
+// How a target's integer values decode to linear: as the file declares
+// (ReadLuminanceImage; an integer file that declares no colour space is an
+// error then), or as the scene says.
+enum class TargetColorSpace { kFromFile, kSrgb, kLinear };
+
+// ReadLuminanceImage with the colour space given. Float formats are linear
+// whatever is given.
+Image ReadTargetImage(const std::string& path, int expected_width, int expected_height, TargetColorSpace space);
+
+// A mask: nonzero in the first channel = the pixel counts. Throws ImageError
+// for an unreadable file, another size, or a mask without any nonzero pixel.
+std::vector<bool> ReadMask(const std::string& path, int expected_width, int expected_height);
+
 // The sRGB transfer curve and its inverse, on [0, 1].
 double SrgbEncode(double linear);
 double SrgbDecode(double encoded);

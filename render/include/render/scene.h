@@ -59,17 +59,44 @@
 //     {"name": string,                          optional, default "view<i>"; unique
 //                                               among the views, characters
 //                                               [A-Za-z0-9_.-] (used in file names)
-//      "camera": {"position": [x, y, z],        required
-//                 "look_at":  [x, y, z],        required, != position
-//                 "up":       [x, y, z],        optional, default [0, 1, 0]; not
-//                                               parallel to look_at - position
-//                 "fov_deg":  number in (0, 180), required, the vertical field of view
-//                 "width":  int in [1, 16384],  required, pixels
-//                 "height": int in [1, 16384]}, required, pixels
+//      "camera": CAMERA,                        required
 //      "lights": [LIGHT, ...],                  required, at least one
-//      "target": "image path"}                  optional: the measured image to fit,
+//      "target": "image path",                  optional: the measured image to fit,
 //                                               relative to the scene file's folder
 //                                               (not opened by the loader)
+//      "color_space": "srgb" | "linear",        optional: how the target's integer
+//                                               values decode (default: as the file
+//                                               declares; an integer image that
+//                                               declares nothing is an error)
+//      "mask": "image path",                    optional: same size as the view;
+//                                               nonzero (first channel) = the pixel
+//                                               counts, zero = it is not fur
+//      "exposure": number > 0 | "fit",          optional, default 1: the rendered
+//                                               view is scaled by it before it meets
+//                                               the target; "fit" estimates it
+//      "exposure_group": string}                optional, with "fit": views of one
+//                                               group share one fitted exposure
+//                                               (default: each view its own)
+//
+//   CAMERA is either the look-at form
+//     {"position": [x, y, z],                   required
+//      "look_at":  [x, y, z],                   required, != position
+//      "up":       [x, y, z],                   optional, default [0, 1, 0]; not
+//                                               parallel to look_at - position
+//      "fov_deg":  number in (0, 180),          required, the vertical field of view
+//      "width":  int in [1, 16384],             required, pixels
+//      "height": int in [1, 16384]}             required, pixels
+//   or a calibrated pinhole camera (OpenCV's convention: camera axes x right,
+//   y down, z forward; pixel (u, v) = (0, 0) is the centre of the top-left
+//   pixel; for COLMAP's cameras.txt, whose top-left pixel centre is (0.5,
+//   0.5), subtract 0.5 from cx and cy)
+//     {"intrinsics": [fx, fy, cx, cy],          required; fx, fy > 0, in pixels
+//      "world_to_camera": [16 numbers]          exactly one of the two: a row-major
+//      | "camera_to_world": [16 numbers],       rigid 4x4 matrix (rotation with
+//                                               det +1, last row 0 0 0 1)
+//      "width": int, "height": int}             required, pixels
+//   A camera point X_c = (x, y, z) projects to u = fx x / z + cx,
+//   v = fy y / z + cy.
 //
 //   LIGHT is one of
 //     {"type": "directional", "direction": [x, y, z], "irradiance": E}
@@ -93,6 +120,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -101,6 +129,7 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "render/groom.h"
+#include "render/image_io.h"
 
 namespace hairceres {
 
@@ -127,14 +156,26 @@ struct Camera {
   int width = 128;
   int height = 128;
 
+  // A calibrated camera instead of the look-at form (position is then the
+  // camera's centre; look_at, up and fov_deg are unused).
+  struct Calibration {
+    double fx = 1.0, fy = 1.0, cx = 0.0, cy = 0.0;  // OpenCV: (0, 0) is the top-left pixel's centre
+    Eigen::Matrix3d camera_to_world = Eigen::Matrix3d::Identity();  // columns: camera x, y, z in the world
+  };
+  std::optional<Calibration> calibration;
+
+  // The calibrated camera that makes the same rays as this look-at camera.
+  Calibration AsCalibration() const;
+
   // The ray from the camera position through image point (px, py). Any
   // (px, py) is accepted (the corners are (0, 0) and (width, height)); the
   // direction is unit length.
   Ray GenerateRay(double px, double py) const;
 
-  // The camera frame: forward (unit, toward look_at), right and up (unit,
-  // orthogonal; up is `up` made orthogonal to forward). The image plane at
-  // distance 1 spans [-tan_half_x, tan_half_x] x [-tan_half_y, tan_half_y].
+  // The camera frame of the look-at form: forward (unit, toward look_at),
+  // right and up (unit, orthogonal; up is `up` made orthogonal to forward).
+  // The image plane at distance 1 spans [-tan_half_x, tan_half_x] x
+  // [-tan_half_y, tan_half_y].
   Eigen::Vector3d Forward() const;
   Eigen::Vector3d Right() const;
   Eigen::Vector3d TrueUp() const;
@@ -169,6 +210,11 @@ struct View {
   Camera camera;
   std::vector<Light> lights;
   std::string target_path;  // resolved; empty if the view has no target
+  TargetColorSpace color_space = TargetColorSpace::kFromFile;
+  std::string mask_path;    // resolved; empty: every pixel counts
+  double exposure = 1.0;    // the rendered view's scale (the start, when fitted)
+  bool fit_exposure = false;
+  std::string exposure_group;  // with fit_exposure: views of a group share one exposure
 };
 
 struct GroomSpec {
