@@ -66,6 +66,8 @@ int main(int argc, char** argv) {
     const Image render = ReadLuminanceImage(o.in, 0, 0);
     Rng rng(HashSeed(o.seed, {0x9407}));
     Image photo(render.width, render.height, {"Y"}), mask(render.width, render.height, {"Y"});
+    int clipped = 0;
+    double brightest = 0.0;
     for (int y = 0; y < render.height; ++y) {
       for (int x = 0; x < render.width; ++x) {
         const bool clutter = x >= o.clutter[0] && x < o.clutter[2] && y >= o.clutter[1] && y < o.clutter[3];
@@ -74,6 +76,10 @@ int main(int argc, char** argv) {
         const double u1 = std::max(1e-12, rng.Uniform(0.0, 1.0)), u2 = rng.Uniform(0.0, 1.0);
         const double gauss = std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * 3.14159265358979323846 * u2);
         const double noisy = v + gauss * std::sqrt(o.shot * v + o.read * o.read);
+        if (!clutter) {
+          clipped += noisy > 1.0;
+          brightest = std::max(brightest, v);
+        }
         photo.at(x, y) = float(clutter ? rng.Uniform(0.0, 1.0) : std::clamp(noisy, 0.0, 1.0));
         mask.at(x, y) = clutter ? 0.0f : 1.0f;
       }
@@ -81,6 +87,8 @@ int main(int argc, char** argv) {
     // WriteImage's PNG is 8-bit sRGB, clipped to [0, 1].
     WriteImage(o.out, photo);
     WriteImage(o.mask, mask);
+    // Clipped pixels bias a fit: say how many there are.
+    std::printf("%s: brightest fur pixel %.3f, %d pixel(s) clipped\n", o.out.c_str(), brightest, clipped);
   } catch (const ImageError& e) {
     std::fprintf(stderr, "hairceres_make_photo: %s\n", e.what());
     return 2;

@@ -323,6 +323,36 @@ TEST_F(BadInput, BadTargetImages) {
   ExpectBadInput(Run(Estimate("--scene " + Scene(away) + " --target " + good_path)), {"covers no pixel"});
 }
 
+// A view's mask: wrong size, unreadable, all zero or leaving no fur pixel are
+// one-line errors naming the scene file and the key.
+TEST_F(BadInput, BadMasksNameTheirKey) {
+  const auto with_mask = [&](const std::string& mask) {
+    json doc = TinyScene();
+    doc["views"][0]["mask"] = mask;
+    return Scene(doc);
+  };
+  WriteImage((dir_ / "in" / "wide.png").string(), Image(9, 8, {"Y"}));
+  Image zero(8, 8, {"Y"});
+  WriteImage((dir_ / "in" / "zero.png").string(), zero);
+  Write("in/text.png", "not an image\n");
+  Image corner(8, 8, {"Y"});
+  corner.at(0, 0) = 1.0f;  // the top-left corner: no fibre there
+  WriteImage((dir_ / "in" / "corner.png").string(), corner);
+  const std::string key = "views[0].mask";
+  ExpectBadInput(Run(Estimate("--scene " + with_mask("wide.png") + " --truth " + truth_)), {key, "is 9x8, expected 8x8"});
+  ExpectBadInput(Run(Estimate("--scene " + with_mask("zero.png") + " --truth " + truth_)), {key, "no nonzero pixel"});
+  ExpectBadInput(Run(Estimate("--scene " + with_mask("text.png") + " --truth " + truth_)), {key, "text.png"});
+  ExpectBadInput(Run(Estimate("--scene " + with_mask("missing.png") + " --truth " + truth_)), {key, "missing.png"});
+  ExpectBadInput(Run(Estimate("--scene " + with_mask("corner.png") + " --truth " + truth_)), {"covers no pixel"});
+  // The exposure's own keys.
+  json doc = TinyScene();
+  doc["views"][0]["exposure"] = "auto";
+  ExpectBadInput(Run(Estimate("--scene " + Scene(doc) + " --truth " + truth_)), {"exposure", "\"fit\""});
+  doc["views"][0]["exposure"] = 1.0;
+  doc["views"][0]["exposure_group"] = "session";
+  ExpectBadInput(Run(Estimate("--scene " + Scene(doc) + " --truth " + truth_)), {"exposure_group", "only with"});
+}
+
 // Lights so strong that every estimate overflows: a pixel whose estimate is
 // not finite is reported with its coordinates, never written, averaged over
 // or dropped silently.

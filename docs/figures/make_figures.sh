@@ -5,8 +5,11 @@
 # compare's probe_loss.svg to PNG (rsvg-convert from Debian's librsvg2-bin,
 # else headless chromium; librsvg2-bin is installed when neither is there).
 #
-# Usage: docs/figures/make_figures.sh [--reuse]
-#   --reuse  run nothing: convert what an earlier run left in the scratch folder
+# Usage: docs/figures/make_figures.sh [--reuse | --from-compare DIR]
+#   --reuse              run nothing: convert what an earlier run left in the scratch folder
+#   --from-compare DIR   run nothing: take the pictures from a `hairceres compare --out DIR`
+#                        of the default experiment (its LM run of the first seed is the
+#                        default run; with --seeds 1,2,3 the plot shows every seed)
 #
 # About 35 minutes on 2 cores: the default run with its 8192-path renders
 # (the target only once: it is cached), then compare's LM run, 600 s of Adam
@@ -18,10 +21,19 @@ build=${HAIRCERES_BUILD_DIR:-build}
 scratch="$build/figures"
 export HAIRCERES_CACHE_DIR="${HAIRCERES_CACHE_DIR:-$PWD/$build/cache}"
 reuse=0
+estimate_dir="$scratch/estimate"
+compare_dir="$scratch/compare"
 case "${1:-}" in
   "") ;;
   --reuse) reuse=1 ;;
-  *) echo "usage: docs/figures/make_figures.sh [--reuse]" >&2; exit 2 ;;
+  --from-compare)
+    reuse=1
+    compare_dir=${2:?"--from-compare needs the folder of a compare run"}
+    estimate_dir="$compare_dir/lm"
+    first_seed=$(find "$compare_dir" -maxdepth 1 -type d -name 'seed*' | sort -V | head -n 1)
+    [ -z "$first_seed" ] || estimate_dir="$first_seed/lm"
+    ;;
+  *) echo "usage: docs/figures/make_figures.sh [--reuse | --from-compare DIR]" >&2; exit 2 ;;
 esac
 
 as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }
@@ -44,12 +56,12 @@ if [ $reuse = 0 ]; then
 fi
 
 for name in target estimate error; do
-  src="$scratch/estimate/$name.png"
+  src="$estimate_dir/$name.png"
   [ -f "$src" ] || { echo "make_figures: $src is missing (run without --reuse)" >&2; exit 1; }
   cp "$src" "$figures/$name.png"
 done
 
-svg="$scratch/compare/probe_loss.svg"
+svg="$compare_dir/probe_loss.svg"
 [ -f "$svg" ] || { echo "make_figures: $svg is missing (run without --reuse)" >&2; exit 1; }
 png="$PWD/$figures/probe_loss.png"
 if ! command -v rsvg-convert >/dev/null && ! command -v chromium >/dev/null; then

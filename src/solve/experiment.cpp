@@ -54,6 +54,7 @@ double Level(const Experiment& e, int view, int x, int y) {
 
 // Pixels that count and whose camera rays can reach a fibre (16 stratified
 // rays); the others see only the background, whatever the parameters.
+// The unmasked pixels the groom covers; their target values come with the targets.
 std::vector<PixelRef> CoveredPixels(const Experiment& e) {
   std::vector<PixelRef> pool;
   for (size_t v = 0; v < e.setup.scene.views.size(); ++v) {
@@ -66,8 +67,7 @@ std::vector<PixelRef> CoveredPixels(const Experiment& e) {
           const Ray r = cam.GenerateRay(x + (k % 4 + 0.5) / 4.0, y + (k / 4 + 0.5) / 4.0);
           covered = e.setup.fibers->Intersect(r.origin.cast<float>(), r.dir.cast<float>()).has_value();
         }
-        if (!covered) continue;
-        pool.push_back({int(v), x, y, double(e.targets[v].at(x, y, 0)), Level(e, int(v), x, y)});
+        if (covered) pool.push_back({int(v), x, y, 0.0, 0});
       }
     }
   }
@@ -254,11 +254,16 @@ Experiment SetUpExperiment(const ExperimentOptions& o) {
                                                      e.setup.scene.background, e.setup.config,
                                                      e.setup.render_settings));
   }
-  LoadTargets(o, &e);
+  // Masks and coverage are checked before the targets, which may take minutes to render.
   LoadMasks(&e);
   GroupExposures(&e);
   e.pool = CoveredPixels(e);
   if (e.pool.empty()) throw InputError(scene_path + ": the groom covers no pixel of any view");
+  LoadTargets(o, &e);
+  for (PixelRef& px : e.pool) {
+    px.target = e.targets[px.view].at(px.x, px.y, 0);
+    px.level = Level(e, px.view, px.x, px.y);
+  }
   return e;
 }
 
