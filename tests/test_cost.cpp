@@ -113,8 +113,8 @@ TEST(ExposedPixelResidual, ScalesThePixelAndDifferentiatesTheLogExposure) {
     double* plain_jacobians[] = {jp};
     ASSERT_TRUE(plain.Evaluate(blocks, &minus_i, plain_jacobians));
     const double s = std::exp(log_s);
-    EXPECT_NEAR(r, scale * (t - s * (-minus_i + offset)), 1e-12 * (1.0 + std::abs(r)));
-    for (int i = 0; i < kNumFurParams; ++i) EXPECT_NEAR(jx[i], scale * s * jp[i], 1e-12 * (1.0 + std::abs(jx[i])));
+    EXPECT_NEAR(r, scale * (t / s - (-minus_i + offset)), 1e-12 * (1.0 + std::abs(r)));
+    for (int i = 0; i < kNumFurParams; ++i) EXPECT_NEAR(jx[i], scale * jp[i], 1e-12 * (1.0 + std::abs(jx[i])));
     const auto at = [&](double ls) {
       const double* b[] = {p.v.data(), &ls};
       double value = 0.0;

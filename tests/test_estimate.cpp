@@ -156,6 +156,61 @@ TEST_F(EstimateTest, LmWithoutMedullaEstimatesAndRecoversSixParameters) {
   EXPECT_LT(r["image_rel_mse"].get<double>(), r["init_image_rel_mse"].get<double>());
 }
 
+// A photograph as a user would fit it: the tiny scene rendered at a truth
+// without medulla, scaled by an exposure the estimator is not told (0.3),
+// with shot and read noise, 8-bit sRGB, and a corner replaced by clutter and
+// masked out. With "exposure": "fit" the estimate recovers the exposure and
+// the parameters this image shows (as LmWithoutMedulla... does for a render).
+TEST_F(EstimateTest, PhotoWithUnknownExposureNoiseAndClutterIsFitted) {
+  FurParams<double> truth = SeedTruth();
+  truth[kKappa] = 0.0;
+  const fs::path render = dir_ / "render.exr", photo = dir_ / "photo.png", mask = dir_ / "mask.png";
+  ASSERT_EQ(testing::RunCli("render --scene " + kTinyScene + " --params " + WriteParams("truth.json", truth) +
+                                " --spp 1024 --seed 7 --threads 2 -o " + render.string(), dir_).status, 0);
+  constexpr double kExposure = 0.3;
+  const std::string make_photo = std::string(HAIRCERES_MAKE_PHOTO) + " --in " + render.string() +
+                                 " --exposure " + std::to_string(kExposure) + " --out " + photo.string() +
+                                 " --mask " + mask.string() + " --clutter 0,28,16,40 --seed 3 > /dev/null";
+  ASSERT_EQ(std::system(make_photo.c_str()), 0);
+  nlohmann::json scene = nlohmann::json::parse(std::ifstream(kTinyScene));
+  scene["views"][0]["target"] = photo.string();
+  scene["views"][0]["mask"] = mask.string();
+  scene["views"][0]["exposure"] = "fit";
+  const fs::path scene_path = dir_ / "photo.json";
+  std::ofstream(scene_path) << scene.dump();
+
+  FurParams<double> init = truth;
+  const std::vector<std::pair<int, double>> starts = {{2, 6.0}, {kEta, 1.35}, {4, 2.4}, {kSigmaCA, 1.0}};
+  for (const auto& [i, v] : starts) init[i] = v;
+  const fs::path out = dir_ / "photo_fit";
+  last_ = testing::RunCli("--scene " + scene_path.string() + " --init " + WriteParams("init.json", init) +
+                              " --out " + out.string() + " --fix alpha,beta_m --threads 2 --eval-spp 256"
+                              " --lm-outer 20 --lm-pixels 200 --lm-spp 256 --lm-deriv-spp 256 --seed 2"
+                              " --lm-step-limit 0.05",
+                          dir_);
+  ASSERT_EQ(last_.status, 0) << last_.err;
+  const nlohmann::json r = nlohmann::json::parse(std::ifstream(out / "result.json"));
+  EXPECT_TRUE(r["truth"].is_null());
+  EXPECT_EQ(r["exposure_fitted"], nlohmann::json({"front"}));
+  ASSERT_TRUE(r["exposure_uncertainty"]["front"].is_number());
+  // The goal is 2%; on this small image the exposure trades off
+  // against sigma_c_a and the photo's black-clipped noise lifts its dark
+  // pixels: seeds 2 and 5 ended 6.7% and 8.9% high (0.320, 0.327), with
+  // sigma_c_a 0.43 and 0.46 against 0.41
+  // (docs/experiments/2026-12-17-photo-fitting.md). Without the fit the
+  // exposure stays at 1, 3.3 times off.
+  const double exposure = r["exposure"]["front"].get<double>();
+  EXPECT_NEAR(exposure, kExposure, 0.12 * kExposure);
+  const FurParams<double> est = Params(r["params"]);
+  for (const auto& [i, v] : starts) {
+    EXPECT_NEAR(est[i], truth[i], 0.10 * kFurParamBounds[i].range()) << kFurParamNames[i];
+  }
+  EXPECT_LT(r["image_rel_mse"].get<double>(), r["init_image_rel_mse"].get<double>());
+  // The fitted exposure is in the history and the printed summary.
+  EXPECT_NE(testing::ReadText(out / "history.csv").find(",exposure_front"), std::string::npos);
+  EXPECT_NE(last_.err.find("exposure of view 'front'"), std::string::npos) << last_.err;
+}
+
 TEST_F(EstimateTest, BoundsHoldWithTheTruthOnABoundAndFrozenParametersStayBitIdentical) {
   // sigma_m_a's truth is 0, its lower bound; start it at the bound as well as
   // inside it, with kappa and g frozen at values that are not the truth's.

@@ -98,17 +98,17 @@ ExposedPixelResidual::ExposedPixelResidual(std::shared_ptr<const PathRecord> rec
 }
 
 bool ExposedPixelResidual::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
-  const double s = std::exp(parameters[1][0]);
+  const double target_over_s = target_ * std::exp(-parameters[1][0]);
   double minus_value = 0.0;  // -I(x)
   double* x_jacobian = jacobians != nullptr ? jacobians[0] : nullptr;
   if (!luminance_.Evaluate(parameters, &minus_value, x_jacobian != nullptr ? &x_jacobian : nullptr)) return false;
-  residuals[0] = scale_ * (target_ + s * (minus_value - offset_));
+  residuals[0] = scale_ * (target_over_s + minus_value - offset_);
   bool finite = std::isfinite(residuals[0]);
   if (x_jacobian != nullptr) {
-    for (int i = 0; i < kNumFurParams; ++i) x_jacobian[i] *= scale_ * s;
+    for (int i = 0; i < kNumFurParams; ++i) x_jacobian[i] *= scale_;
   }
   if (jacobians != nullptr && jacobians[1] != nullptr) {
-    jacobians[1][0] = scale_ * s * (minus_value - offset_);
+    jacobians[1][0] = -scale_ * target_over_s;
     finite = finite && std::isfinite(jacobians[1][0]);
   }
   if (!finite && log_ != nullptr) log_->Record(pixel_, std::isfinite(residuals[0]));

@@ -46,36 +46,16 @@ struct Subset {
   std::vector<double> value, variation_at_x;  // I_V(x), I_A(x)
 };
 
-// The fitted groups' log exposures, one Ceres block of size 1 each (their
-// addresses stay put: the vector is sized once).
-struct ExposureBlocks {
-  std::vector<int> block_of_group;  // -1: the group is fixed
-  std::vector<double> log_value;
-
-  ExposureBlocks(const Experiment& e, const Exposures& exposure) {
-    for (const ExposureGroup& g : e.exposure_groups) {
-      block_of_group.push_back(g.fitted ? int(log_value.size()) : -1);
-      if (g.fitted) log_value.push_back(std::log(exposure[g.views.front()]));
-    }
-  }
-  double* Block(const Experiment& e, int view) {
-    const int b = block_of_group[e.view_group[view]];
-    return b < 0 ? nullptr : &log_value[b];
-  }
-  Exposures Values(const Experiment& e, const Exposures& fixed) const {
-    Exposures out = fixed;
-    for (size_t v = 0; v < out.size(); ++v) {
-      const int b = block_of_group[e.view_group[v]];
-      if (b >= 0) out[v] = std::exp(log_value[b]);
-    }
-    return out;
-  }
-};
-
-// A fitted group's first exposure: the least-squares scale of the subset's
-// renders onto the target at the start, so that a photo's scale does not
-// cost the first outer iterations.
-void FitInitialExposures(const Experiment& e, const Subset& s, Exposures* exposure) {
+// Each fitted group's exposure at x, from the subset: the minimiser over s of
+// the unbiased loss sum w (t - s I_V)(t - s I_A) of two independent path sets,
+// s = sum w t (I_V + I_A) / (2 sum w I_V I_A). A least-squares fit of t to
+// one noisy I would shrink s by I^2 / (I^2 + Var I) (errors in variables:
+// 0.23 for a true 0.3 at 256 paths per pixel on the tiny scene), one of t / s
+// to I would inflate it by the photo's own noise (0.37). The exposure is
+// fitted so at every outer iteration and held while Ceres solves for the ten
+// parameters: at the fixed point both are stationary points of the unbiased
+// loss.
+void FitExposures(const Experiment& e, const Subset& s, Exposures* exposure) {
   for (size_t group = 0; group < e.exposure_groups.size(); ++group) {
     const ExposureGroup& g = e.exposure_groups[group];
     if (!g.fitted) continue;
@@ -83,9 +63,10 @@ void FitInitialExposures(const Experiment& e, const Subset& s, Exposures* exposu
     for (size_t j = 0; j < s.pixels.size(); ++j) {
       if (e.view_group[s.pixels[j].view] != int(group)) continue;
       const double w = s.drawn[j].weight * RelativeWeight(s.pixels[j].level);
-      if (!std::isfinite(s.value[j])) continue;
-      tv += w * s.pixels[j].target * s.value[j];
-      vv += w * s.value[j] * s.value[j];
+      const double t = s.pixels[j].target, v = s.value[j], a = s.variation_at_x[j];
+      if (!std::isfinite(v) || !std::isfinite(a)) continue;
+      tv += w * t * (v + a);
+      vv += 2.0 * w * v * a;
     }
     if (!(vv > 0.0) || !(tv > 0.0)) continue;
     const double scale = std::clamp(tv / vv, kMinExposure, kMaxExposure);
@@ -93,13 +74,13 @@ void FitInitialExposures(const Experiment& e, const Subset& s, Exposures* exposu
   }
 }
 
-// The subset's residual blocks on y and the fitted exposures, from the value
-// and variation paths traced at x; returns the subset's relative error at x.
-// (t - s I_V)^2 would estimate (t - s I)^2 + s^2 Var I_V; (t - s I_V)(t - s
-// I_A), of independent sets, is unbiased for (t - s I)^2.
+// The subset's residual blocks on y, from the value and variation paths
+// traced at x; returns the subset's relative error at x. (t - s I_V)^2 would
+// estimate (t - s I)^2 + s^2 Var I_V; (t - s I_V)(t - s I_A), of independent
+// sets, is unbiased for (t - s I)^2.
 double AddSubsetResiduals(const Experiment& e, const Subset& s, const Exposures& exposure,
                           const std::string& iteration, NonFiniteLog* non_finite, ceres::Problem* problem, double* y,
-                          ExposureBlocks* blocks, std::vector<std::string>* notes) {
+                          std::vector<std::string>* notes) {
   double loss = 0.0;
   for (size_t j = 0; j < s.pixels.size(); ++j) {
     const PixelRef& px = s.pixels[j];
@@ -116,29 +97,11 @@ double AddSubsetResiduals(const Experiment& e, const Subset& s, const Exposures&
     }
     loss += term;
     // r(x) = t - s (I_V(x_k) + I_A(x) - I_A(x_k)).
-    if (double* log_exposure = blocks->Block(e, px.view)) {
-      problem->AddResidualBlock(new ExposedPixelResidual(s.variation_paths[j], t, value - variation_at_x,
-                                                         std::sqrt(weight), e.setup.config, px, non_finite),
-                                nullptr, y, log_exposure);
-    } else {
-      problem->AddResidualBlock(new PixelResidual(s.variation_paths[j], t / scale + variation_at_x - value,
-                                                  std::sqrt(weight) * scale, e.setup.config, px, non_finite),
-                                nullptr, y);
-    }
+    problem->AddResidualBlock(new PixelResidual(s.variation_paths[j], t / scale + variation_at_x - value,
+                                                std::sqrt(weight) * scale, e.setup.config, px, non_finite),
+                              nullptr, y);
   }
   return loss;
-}
-
-// The fitted exposures' bounds in log space, within the box around their
-// current values.
-void BoundExposures(ceres::Problem* problem, ExposureBlocks* blocks, double step_limit) {
-  const double lo = std::log(kMinExposure), hi = std::log(kMaxExposure);
-  for (double& v : blocks->log_value) {
-    if (!problem->HasParameterBlock(&v)) continue;
-    const double reach = step_limit > 0.0 ? step_limit * (hi - lo) : hi - lo;
-    problem->SetParameterLowerBound(&v, 0, std::max(lo, v - reach));
-    problem->SetParameterUpperBound(&v, 0, std::min(hi, v + reach));
-  }
 }
 
 Subset DrawAndTrace(const Experiment& e, const LmOptions& o, const PixelSampler& sampler, Rng& rng, uint64_t seed,
@@ -165,18 +128,16 @@ LmOuterStep LmOuterIteration(const Experiment& e, const LmOptions& o, const Pixe
   const Subset subset = DrawAndTrace(e, o, sampler, rng, seed, k, x);
   out.trace_seconds = trace_clock.Seconds();
   Exposures at_x = exposure;
-  if (k == 0) FitInitialExposures(e, subset, &at_x);
+  FitExposures(e, subset, &at_x);
 
   ceres::Problem problem;
   FurParams<double> y = x;
-  ExposureBlocks blocks(e, at_x);
   NonFiniteLog non_finite;
   const std::string iteration = "outer iteration " + std::to_string(k) + ": ";
-  out.loss = AddSubsetResiduals(e, subset, at_x, iteration, &non_finite, &problem, y.v.data(), &blocks, notes);
+  out.loss = AddSubsetResiduals(e, subset, at_x, iteration, &non_finite, &problem, y.v.data(), notes);
   // The box: replayed paths stay good estimators only near the parameters
   // they were traced at.
   ConfigureFurParameterBlock(&problem, y.v.data(), e.fixed, o.step_limit);
-  BoundExposures(&problem, &blocks, o.step_limit);
   ceres::Solver::Options options = SubsetSolverOptions(o, e.setup.threads);
   StopOnInterrupt stop;
   options.callbacks.push_back(&stop);
@@ -195,10 +156,9 @@ LmOuterStep LmOuterIteration(const Experiment& e, const LmOptions& o, const Pixe
           << summary.final_cost;
   if (summary.termination_type == ceres::USER_FAILURE) AddNote(notes, iteration + summary.message);
   for (double v : y.v) out.finite = out.finite && std::isfinite(v);
-  for (double v : blocks.log_value) out.finite = out.finite && std::isfinite(v);
   if (!out.finite) AddNote(notes, iteration + "non-finite step rejected");
   out.step = out.finite ? y : x;
-  out.exposure = out.finite ? blocks.Values(e, at_x) : at_x;
+  out.exposure = at_x;
   return out;
 }
 
@@ -257,7 +217,7 @@ SolveResult SolveLm(const Experiment& e, const LmOptions& o, uint64_t seed, doub
     if (Interrupted()) break;
     if (time_budget > 0.0 && clock.Seconds() > time_budget) break;
     const LmOuterStep step = LmOuterIteration(e, o, sampler, rng, seed, k, x, exposure, &result.notes);
-    result.history.push_back({clock.Seconds(), step.loss, x, exposure});
+    result.history.push_back({clock.Seconds(), step.loss, x, step.exposure});
     PrintProgress("lm", k, step.loss, clock.Seconds());
     if (!step.finite) continue;
     x = step.step;

@@ -108,7 +108,9 @@ Uncertainty EstimateUncertainty(const Experiment& e, const FurParams<double>& p,
     const int b = block_of_group[e.view_group[px.view]];
     if (b >= 0) {
       problem.AddResidualBlock(
-          new ExposedPixelResidual(records[j], px.target, 0.0, scale, e.setup.config, px, &non_finite), nullptr,
+          new ExposedPixelResidual(records[j], px.target, 0.0, scale * exposure[px.view], e.setup.config, px,
+                                   &non_finite),
+          nullptr,
           y.v.data(), &log_exposure[b]);
     } else {
       const double s = exposure[px.view];

@@ -69,11 +69,17 @@ class PixelResidual final : public ceres::SizedCostFunction<1, kNumFurParams> {
 };
 
 // A pixel whose render is scaled by a fitted exposure s = exp(log_s), the
-// second parameter block (one value; the photo's unknown scale):
-//   r = scale * (target - s * (I(x) + offset)),
+// second parameter block (one value; the photo's unknown scale), compared in
+// the render's units:
+//   r = scale * (target / s - (I(x) + offset)),
 // with I(x) and its Jacobian from PixelResidual's replay (no maths twice) and
-// d r / d log_s = -scale * s * (I(x) + offset): the pixel value itself, no
-// extra paths. `offset` carries LM's decorrelation (I_V(x_k) - I_A(x_k)).
+// d r / d log_s = -scale * target / s: the target itself, no extra paths.
+// With scale = sqrt(w) s_k this is the metric's residual sqrt(w) (t - s I) at
+// s = s_k. The form keeps the render's Monte Carlo noise out of the
+// exposure's derivative: in r = t - s I the noisy I multiplies s, and least
+// squares then shrinks s by I^2 / (I^2 + Var I) (errors in variables; 0.23
+// for a true 0.3 at 256 paths per pixel on the tiny scene). `offset` carries
+// LM's decorrelation (I_V(x_k) - I_A(x_k)).
 class ExposedPixelResidual final : public ceres::SizedCostFunction<1, kNumFurParams, 1> {
  public:
   ExposedPixelResidual(std::shared_ptr<const PathRecord> record, double target, double offset, double scale,
