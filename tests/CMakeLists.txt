@@ -91,6 +91,7 @@ set(E2E_SUITES
   ReportInterrupt.*   # Ctrl-C during compare and sweep, 5-13 s
   Interrupt.*         # Ctrl-C during render and estimates, 2-7 s
   ProbeCommand.*      # 2-7 s
+  FisherCommand.*     # 1-3 s
   BadInput.*          # 4-16 s
   CliTest.*)          # 2-8 s
 # The CLI's error paths and quick interrupts: at most 58 s each under ASan
@@ -100,6 +101,7 @@ set(E2E_SUITES
 set(E2E_QUICK
   BadInput.*
   CliTest.*
+  FisherCommand.*
   Interrupt.AdamSavesTheBestEstimateSoFar
   Interrupt.DuringTheTargetRenderNothingIsWritten
   ProbeCommand.ASegmentNeedsTwoFilesAndNothingIsWritten)

@@ -8,6 +8,7 @@
 
 #include "report/compare.h"
 #include "report/sweep.h"
+#include "solve/fisher.h"
 #include "solve/options.h"
 #include "solve/probe.h"
 
@@ -82,5 +83,18 @@ struct ProbeCommandOptions {
 
 CLI::App* AddProbeCommand(CLI::App& app, ProbeCommandOptions* options);
 int RunProbeCommand(const ProbeCommandOptions& options);
+
+// `hairceres fisher`: the Fisher information at a parameter file and the
+// bound it puts on each parameter (src/solve/fisher.h); writes JSON and
+// prints a table.
+struct FisherCommandOptions {
+  ExperimentOptions experiment;  // scene, fix, threads, defensive share
+  std::string params_path;
+  FisherOptions fisher;
+  std::string out_path = "fisher.json";
+};
+
+CLI::App* AddFisherCommand(CLI::App& app, FisherCommandOptions* options);
+int RunFisherCommand(const FisherCommandOptions& options);
 
 }  // namespace hairceres

@@ -20,6 +20,7 @@ struct Commands {
   hairceres::CompareOptions compare;
   hairceres::SweepOptions sweep;
   hairceres::ProbeCommandOptions probe;
+  hairceres::FisherCommandOptions fisher;
   const CLI::App* compare_app = nullptr;
   const CLI::App* sweep_app = nullptr;
 };
@@ -34,6 +35,7 @@ void AddCommands(CLI::App& app, Commands* c) {
   c->compare_app = hairceres::AddCompareCommand(app, &c->compare);
   c->sweep_app = hairceres::AddSweepCommand(app, &c->sweep);
   hairceres::AddProbeCommand(app, &c->probe);
+  hairceres::AddFisherCommand(app, &c->fisher);
 }
 
 int Run(const CLI::App& app, const Commands& c) {
@@ -43,6 +45,7 @@ int Run(const CLI::App& app, const Commands& c) {
   if (app.got_subcommand("compare")) return hairceres::RunCompareCommand(c.compare, *c.compare_app);
   if (app.got_subcommand("sweep")) return hairceres::RunSweepCommand(c.sweep, *c.sweep_app);
   if (app.got_subcommand("probe")) return hairceres::RunProbeCommand(c.probe);
+  if (app.got_subcommand("fisher")) return hairceres::RunFisherCommand(c.fisher);
   return hairceres::RunEstimateCommand(c.estimate);
 }
 

@@ -1,6 +1,7 @@
 #include "solve/experiment.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -116,6 +117,11 @@ void LoadTargets(const ExperimentOptions& o, Experiment* e) {
   const std::string scene_text = ReadText(e->setup.scene.path);
   for (size_t v = 0; v < views.size(); ++v) {
     const View& view = views[v];
+    e->target_spp.push_back(0);
+    if (!o.load_targets) {
+      e->targets.emplace_back(view.camera.width, view.camera.height, std::vector<std::string>{"Y"});
+      continue;
+    }
     const std::string path = !o.target_path.empty() ? o.target_path : view.target_path;
     if (!path.empty()) {
       try {
@@ -132,6 +138,7 @@ void LoadTargets(const ExperimentOptions& o, Experiment* e) {
                        "' has no target: give --target, a \"target\" in the scene, or --truth");
     }
     e->targets.push_back(RenderedTarget(o, scene_text, int(v), e));
+    e->target_spp.back() = o.target_spp;
   }
 }
 
@@ -231,6 +238,22 @@ size_t Experiment::NumPixels() const {
     n += masks[v].empty() ? targets[v].pixels.size() : size_t(std::count(masks[v].begin(), masks[v].end(), true));
   }
   return n;
+}
+
+ExposureBlocks::ExposureBlocks(const Experiment& e, const Exposures& exposure) {
+  for (const ExposureGroup& g : e.exposure_groups) {
+    block_of_group.push_back(g.fitted ? int(log_value.size()) : -1);
+    if (g.fitted) log_value.push_back(std::log(exposure[g.views.front()]));
+  }
+}
+
+Exposures ExposureBlocks::Values(const Experiment& e, const Exposures& fixed) const {
+  Exposures out = fixed;
+  for (size_t v = 0; v < out.size(); ++v) {
+    const int b = IndexOf(e, int(v));
+    if (b >= 0) out[v] = std::exp(log_value[b]);
+  }
+  return out;
 }
 
 std::string DefaultScenePath() {

@@ -33,6 +33,7 @@ struct Experiment {
   std::vector<std::vector<bool>> masks;  // per view, row-major; empty: every pixel counts
   std::vector<ExposureGroup> exposure_groups;
   std::vector<int> view_group;         // per view: its exposure group
+  std::vector<int> target_spp;         // per view: paths of a rendered target; 0: a given image (or none)
 
   // Whether the pixel counts (its view's mask).
   bool Counts(int view, int x, int y) const;
@@ -44,6 +45,23 @@ struct Experiment {
   std::string DescribePixel(const PixelRef& pixel) const;
   // Pixels that count, of all views together.
   size_t NumPixels() const;
+};
+
+// The fitted groups' log exposures, one value per fitted group (their
+// addresses stay put: the vector is sized once), as LM's Ceres blocks, the
+// uncertainty's and the Fisher information's extra rows.
+struct ExposureBlocks {
+  std::vector<int> block_of_group;  // -1: the group is fixed
+  std::vector<double> log_value;
+
+  ExposureBlocks(const Experiment& e, const Exposures& exposure);
+  // The block of a view's group (its index into log_value), or -1 when fixed.
+  int IndexOf(const Experiment& e, int view) const { return block_of_group[e.view_group[view]]; }
+  double* Block(const Experiment& e, int view) {
+    const int b = IndexOf(e, view);
+    return b < 0 ? nullptr : &log_value[b];
+  }
+  Exposures Values(const Experiment& e, const Exposures& fixed) const;
 };
 
 // The built-in default experiment's scene file (data/scenes/default.json).

@@ -46,32 +46,6 @@ struct Subset {
   std::vector<double> value, variation_at_x;  // I_V(x), I_A(x)
 };
 
-// The fitted groups' log exposures, one Ceres block of size 1 each (their
-// addresses stay put: the vector is sized once).
-struct ExposureBlocks {
-  std::vector<int> block_of_group;  // -1: the group is fixed
-  std::vector<double> log_value;
-
-  ExposureBlocks(const Experiment& e, const Exposures& exposure) {
-    for (const ExposureGroup& g : e.exposure_groups) {
-      block_of_group.push_back(g.fitted ? int(log_value.size()) : -1);
-      if (g.fitted) log_value.push_back(std::log(exposure[g.views.front()]));
-    }
-  }
-  double* Block(const Experiment& e, int view) {
-    const int b = block_of_group[e.view_group[view]];
-    return b < 0 ? nullptr : &log_value[b];
-  }
-  Exposures Values(const Experiment& e, const Exposures& fixed) const {
-    Exposures out = fixed;
-    for (size_t v = 0; v < out.size(); ++v) {
-      const int b = block_of_group[e.view_group[v]];
-      if (b >= 0) out[v] = std::exp(log_value[b]);
-    }
-    return out;
-  }
-};
-
 // A fitted group's first exposure: the least-squares scale of the subset's
 // renders onto the target at the start, so that a photo's scale does not
 // cost the first outer iterations.

@@ -32,6 +32,9 @@ struct ExperimentOptions {
   // Share of path directions drawn uniformly where the medulla scatters
   // (BcsdfConfig::defensive_fraction).
   double defensive_fraction = kDefaultDefensiveFraction;
+  // False: no target is loaded or rendered (every view's target is zero),
+  // for commands that only trace at given parameters (`hairceres fisher`).
+  bool load_targets = true;
 };
 
 // Levenberg-Marquardt on stochastic pixel subsets (src/solve/lm.h).

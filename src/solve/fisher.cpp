@@ -1,0 +1,412 @@
+#include "solve/fisher.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include <Eigen/Eigenvalues>
+#include <glog/logging.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "cost/image_metric.h"
+#include "cost/parameter_block.h"
+#include "render/rng.h"
+#include "solve/interrupt.h"
+#include "solve/progress.h"
+#include "solve/stopwatch.h"
+
+namespace hairceres {
+namespace {
+
+using Jet10 = ceres::Jet<double, kNumFurParams>;
+using json = nlohmann::json;
+
+// Seeds of the two path sets and of the pixel draw (streams of their own).
+constexpr uint64_t kSetA = 0xa, kSetB = 0xb, kDraw = 0x51;
+// Pixels traced at a time: the path records of a chunk are kept, not the image's.
+constexpr size_t kChunk = 256;
+
+// Welford over the contributions of paths [begin, end): mean, sum of squared
+// deviations, mean derivative.
+struct PathMoments {
+  int n = 0;
+  double mean = 0.0, m2 = 0.0;
+  FisherPixel::Vector jacobian = FisherPixel::Vector::Zero();
+};
+PathMoments MomentsOf(const std::vector<Jet10>& paths, size_t begin, size_t end) {
+  PathMoments m;
+  for (size_t k = begin; k < end; ++k) {
+    ++m.n;
+    const double delta = paths[k].a - m.mean;
+    m.mean += delta / m.n;
+    m.m2 += delta * (paths[k].a - m.mean);
+    m.jacobian += (paths[k].v - m.jacobian) / m.n;
+  }
+  return m;
+}
+
+FisherPixel FromMoments(int view, const PathMoments& a, const PathMoments& b) {
+  FisherPixel px;
+  px.view = view;
+  px.value = {a.mean, b.mean};
+  px.jacobian = {a.jacobian, b.jacobian};
+  const int dof = std::max(0, a.n - 1) + std::max(0, b.n - 1);
+  px.path_variance = dof > 0 ? (a.m2 + b.m2) / dof : 0.0;
+  return px;
+}
+
+// The symmetric m x m block of `m` over `rows`.
+Eigen::MatrixXd Block(const Eigen::MatrixXd& m, const std::vector<int>& rows) {
+  Eigen::MatrixXd b(rows.size(), rows.size());
+  for (size_t r = 0; r < rows.size(); ++r) {
+    for (size_t c = 0; c < rows.size(); ++c) b(r, c) = 0.5 * (m(rows[r], rows[c]) + m(rows[c], rows[r]));
+  }
+  return b;
+}
+
+// The pseudo-inverse of a symmetric matrix over its eigenvalues above the
+// floor, and per row its share in the directions dropped.
+Eigen::MatrixXd PseudoInverse(const Eigen::MatrixXd& h, Eigen::VectorXd* dropped_share) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(h);
+  const Eigen::VectorXd& values = eigen.eigenvalues();
+  const double floor = kRelativeEigenFloor * std::max(values.maxCoeff(), 0.0);
+  Eigen::MatrixXd inverse = Eigen::MatrixXd::Zero(h.rows(), h.cols());
+  *dropped_share = Eigen::VectorXd::Zero(h.rows());
+  for (int k = 0; k < values.size(); ++k) {
+    const Eigen::VectorXd v = eigen.eigenvectors().col(k);
+    if (values(k) > floor && floor > 0.0) {
+      inverse += v * v.transpose() / values(k);
+    } else {
+      *dropped_share += v.cwiseAbs2();
+    }
+  }
+  return inverse;
+}
+
+// The eigen-directions of the parameters' marginal covariance (range units),
+// as informations, weakest first. A direction of (numerically) zero variance
+// is one the pseudo-inverse dropped: no information.
+std::vector<FisherDirection> Directions(const Eigen::MatrixXd& covariance, const std::vector<int>& free,
+                                        bool* singular) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(covariance);
+  const Eigen::VectorXd& values = eigen.eigenvalues();
+  const double tiny = 1e-14 * std::max(values.cwiseAbs().maxCoeff(), 0.0);
+  std::vector<FisherDirection> out;
+  for (int k = 0; k < values.size(); ++k) {
+    FisherDirection d;
+    for (size_t r = 0; r < free.size(); ++r) d.vector[free[r]] = eigen.eigenvectors()(r, k);
+    if (values(k) > tiny && tiny > 0.0) {
+      d.value = 1.0 / values(k);
+      d.bound_percent = 100.0 * std::sqrt(values(k));
+    } else {
+      *singular = true;
+    }
+    out.push_back(d);
+  }
+  std::sort(out.begin(), out.end(), [](const FisherDirection& a, const FisherDirection& b) {
+    if (!a.bound_percent || !b.bound_percent) return !a.bound_percent && b.bound_percent;
+    return *a.bound_percent > *b.bound_percent;
+  });
+  return out;
+}
+
+json DirectionJson(const FisherDirection& d) {
+  json v = json::object();
+  for (int i = 0; i < kNumFurParams; ++i) v[std::string(kFurParamNames[i])] = d.vector[i];
+  return {{"value", d.value}, {"bound_percent_of_range", d.bound_percent ? json(*d.bound_percent) : json(nullptr)},
+          {"vector", v}};
+}
+
+std::vector<std::string> NamesOf(const std::vector<int>& indices) {
+  std::vector<std::string> names;
+  for (int i : indices) names.push_back(std::string(kFurParamNames[i]));
+  return names;
+}
+
+std::string Cell(const std::optional<double>& v, const char* format) {
+  if (!v) return "none";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, format, *v);
+  return buf;
+}
+
+// Each pixel's two path sets at p, traced a chunk at a time.
+std::vector<FisherPixel> TraceFisherPixels(const Experiment& e, const std::vector<PixelRef>& pixels,
+                                           const FurParams<double>& p, const FisherOptions& o) {
+  FurParams<Jet10> pj;
+  for (int i = 0; i < kNumFurParams; ++i) pj[i] = Jet10(p[i], i);
+  const BcsdfParams<Jet10> prepared = PrepareBcsdfParams(pj, e.setup.config);
+  std::function<void(double)> progress;
+  if (o.progress) {
+    progress = PercentProgress("fisher (" + std::to_string(pixels.size()) + " pixels x 2 x " +
+                               std::to_string(o.spp) + " paths)", 10);
+  }
+  std::vector<FisherPixel> out(pixels.size());
+  tbb::task_arena arena(e.setup.threads);
+  for (size_t begin = 0; begin < pixels.size(); begin += kChunk) {
+    if (Interrupted()) {
+      if (o.progress) std::fprintf(stderr, "\nfisher: interrupted\n");
+      throw Interruption("fisher interrupted");
+    }
+    const std::vector<PixelRef> chunk(pixels.begin() + begin, pixels.begin() + std::min(pixels.size(), begin + kChunk));
+    const PathRecords a = TracePixels(e, chunk, p, o.spp, HashSeed(o.seed, {kSetA, begin}));
+    const PathRecords b = TracePixels(e, chunk, p, o.spp, HashSeed(o.seed, {kSetB, begin}));
+    arena.execute([&] {
+      tbb::parallel_for(size_t(0), chunk.size(), [&](size_t k) {
+        std::vector<Jet10> va, vb;
+        ReplayPath(*a[k], prepared, nullptr, &va);
+        ReplayPath(*b[k], prepared, nullptr, &vb);
+        out[begin + k] = FisherPixel::FromSets(chunk[k].view, va, vb);
+      });
+    });
+    if (progress) progress(double(begin + chunk.size()) / double(pixels.size()));
+  }
+  if (o.progress) std::fprintf(stderr, "\n");
+  return out;
+}
+
+}  // namespace
+
+std::string_view VerdictName(Verdict verdict) {
+  switch (verdict) {
+    case Verdict::kDetermined: return "determined";
+    case Verdict::kWeak: return "weak";
+    case Verdict::kUndetermined: return "undetermined";
+    case Verdict::kFixed: return "fixed";
+  }
+  return "undetermined";
+}
+
+std::optional<Verdict> VerdictFromName(std::string_view name) {
+  for (Verdict v : {Verdict::kDetermined, Verdict::kWeak, Verdict::kUndetermined, Verdict::kFixed}) {
+    if (VerdictName(v) == name) return v;
+  }
+  return std::nullopt;
+}
+
+Verdict VerdictOf(std::optional<double> bound_percent) {
+  if (!bound_percent || !std::isfinite(*bound_percent)) return Verdict::kUndetermined;
+  if (*bound_percent <= kDeterminedPercent) return Verdict::kDetermined;
+  if (*bound_percent <= kWeakPercent) return Verdict::kWeak;
+  return Verdict::kUndetermined;
+}
+
+FisherBounds SandwichBounds(const Eigen::MatrixXd& curvature, const Eigen::MatrixXd& spread,
+                            const std::vector<int>& fixed) {
+  CHECK_GE(curvature.rows(), kNumFurParams);
+  CHECK(curvature.rows() == curvature.cols() && spread.rows() == curvature.rows() && spread.cols() == curvature.cols());
+  FisherBounds b;
+  b.verdict.fill(Verdict::kFixed);
+  const std::vector<int> free = FreeParameters(fixed);
+  const int exposures = int(curvature.rows()) - kNumFurParams;
+  b.log_exposure_sd.resize(exposures);
+  std::vector<int> rows = free;
+  for (int g = 0; g < exposures; ++g) rows.push_back(kNumFurParams + g);
+  for (int i : free) b.verdict[i] = Verdict::kUndetermined;
+  if (rows.empty()) return b;
+  const Eigen::MatrixXd h = Block(curvature, rows), m = Block(spread, rows);
+  if (!h.allFinite() || !m.allFinite()) {
+    b.singular = true;
+    return b;
+  }
+  Eigen::VectorXd dropped;
+  const Eigen::MatrixXd inverse = PseudoInverse(h, &dropped);
+  const Eigen::MatrixXd covariance = inverse * m * inverse;
+  b.singular = dropped.maxCoeff() > kUndeterminedShare;
+  for (size_t r = 0; r < rows.size(); ++r) {
+    if (dropped(r) > kUndeterminedShare || !(covariance(r, r) > 0.0)) continue;
+    const double sd = std::sqrt(covariance(r, r));
+    if (rows[r] >= kNumFurParams) {
+      b.log_exposure_sd[rows[r] - kNumFurParams] = sd;
+      continue;
+    }
+    const int i = rows[r];
+    b.percent[i] = 100.0 * sd;
+    b.sd[i] = sd * kFurParamBounds[i].range();
+    b.verdict[i] = VerdictOf(b.percent[i]);
+  }
+  if (!free.empty()) b.eigen = Directions(covariance.topLeftCorner(free.size(), free.size()), free, &b.singular);
+  return b;
+}
+
+FisherPixel FisherPixel::FromSets(int view, const std::vector<Jet10>& a, const std::vector<Jet10>& b) {
+  return FromMoments(view, MomentsOf(a, 0, a.size()), MomentsOf(b, 0, b.size()));
+}
+
+FisherPixel FisherPixel::FromHalves(int view, const std::vector<Jet10>& paths) {
+  const size_t half = paths.size() / 2;
+  return FromMoments(view, MomentsOf(paths, 0, half), MomentsOf(paths, half, paths.size()));
+}
+
+FisherSums SumFisher(const Experiment& e, const std::vector<FisherPixel>& pixels, const Exposures& exposure,
+                     const std::vector<double>& target_variance, const std::vector<double>& metric_weight,
+                     double sampling_weight) {
+  CHECK_EQ(pixels.size(), target_variance.size());
+  CHECK_EQ(pixels.size(), metric_weight.size());
+  const ExposureBlocks blocks(e, exposure);
+  const int n = kNumFurParams + int(blocks.log_value.size());
+  FisherSums s;
+  s.curvature = s.spread = s.efficient = Eigen::MatrixXd::Zero(n, n);
+  // The floor keeps a pixel with (next to) no noise from dominating F.
+  std::vector<double> positive;
+  for (double v : target_variance) {
+    if (v > 0.0 && std::isfinite(v)) positive.push_back(v);
+  }
+  if (!positive.empty()) {
+    std::nth_element(positive.begin(), positive.begin() + positive.size() / 2, positive.end());
+    s.variance_floor = kVarianceFloorFraction * positive[positive.size() / 2];
+  }
+  for (size_t j = 0; j < pixels.size(); ++j) {
+    const FisherPixel& px = pixels[j];
+    const double scale = exposure[px.view];
+    const int b = blocks.IndexOf(e, px.view);
+    std::array<Eigen::VectorXd, 2> g;
+    for (int set = 0; set < 2; ++set) {
+      g[set] = Eigen::VectorXd::Zero(n);
+      for (int i = 0; i < kNumFurParams; ++i) g[set](i) = scale * px.jacobian[set](i) * kFurParamBounds[i].range();
+      if (b >= 0) g[set](kNumFurParams + b) = scale * px.value[set];
+    }
+    const Eigen::MatrixXd cross = 0.5 * (g[0] * g[1].transpose() + g[1] * g[0].transpose());
+    if (!cross.allFinite() || !std::isfinite(target_variance[j])) continue;
+    const double w = metric_weight[j] * sampling_weight;
+    s.curvature += w * cross;
+    s.spread += (w * metric_weight[j] * target_variance[j]) * cross;
+    const double v = std::max(target_variance[j], s.variance_floor);
+    if (v > target_variance[j]) ++s.floored;
+    if (v > 0.0) s.efficient += (sampling_weight / v) * cross;
+  }
+  return s;
+}
+
+FisherResult ComputeFisher(const Experiment& e, const FurParams<double>& p, const Exposures& exposure,
+                           const FisherOptions& o) {
+  CHECK_GE(o.spp, 2) << "fisher: at least 2 paths per set";
+  CHECK_GE(o.target_spp, 1);
+  const Stopwatch clock;
+  FisherResult r;
+  r.options = o;
+  r.params = p;
+  r.exposure = exposure;
+  r.pool = int(e.pool.size());
+  std::vector<PixelRef> pixels;
+  double sampling_weight = 1.0;
+  if (o.pixels <= 0) {
+    pixels = e.pool;
+  } else {
+    const PixelSampler sampler(e.pool, PixelSampling::kUniform);
+    Rng rng(HashSeed(o.seed, {kDraw}));
+    for (const SampledPixel& s : sampler.Draw(o.pixels, rng)) pixels.push_back(sampler.pixel(s.index));
+    sampling_weight = double(e.pool.size()) / double(pixels.size());
+  }
+  r.pixels = int(pixels.size());
+  const std::vector<FisherPixel> stats = TraceFisherPixels(e, pixels, p, o);
+  std::vector<double> variance, weight;
+  for (const FisherPixel& px : stats) {
+    const double s = exposure[px.view];
+    variance.push_back(s * s * px.path_variance / o.target_spp);
+    // The target's expected level, as the cost's 3x3 mean estimates it.
+    weight.push_back(RelativeWeight(s * 0.5 * (px.value[0] + px.value[1])));
+  }
+  r.sums = SumFisher(e, stats, exposure, variance, weight, sampling_weight);
+  r.bounds = SandwichBounds(r.sums.curvature, r.sums.spread, e.fixed);
+  r.cramer_rao = SandwichBounds(r.sums.efficient, r.sums.efficient, e.fixed);
+  r.seconds = clock.Seconds();
+  return r;
+}
+
+json NamedJson(const std::array<std::optional<double>, kNumFurParams>& values) {
+  json j = json::object();
+  for (int i = 0; i < kNumFurParams; ++i) {
+    j[std::string(kFurParamNames[i])] = values[i] && std::isfinite(*values[i]) ? json(*values[i]) : json(nullptr);
+  }
+  return j;
+}
+
+json VerdictJson(const std::array<Verdict, kNumFurParams>& verdict) {
+  json j = json::object();
+  for (int i = 0; i < kNumFurParams; ++i) j[std::string(kFurParamNames[i])] = std::string(VerdictName(verdict[i]));
+  return j;
+}
+
+json BoundsJson(const FisherBounds& b, const Experiment& e, const Exposures& exposure) {
+  json j;
+  j["bound"] = NamedJson(b.sd);
+  j["bound_percent_of_range"] = NamedJson(b.percent);
+  j["verdict"] = VerdictJson(b.verdict);
+  j["eigen"] = json::array();
+  for (const FisherDirection& d : b.eigen) j["eigen"].push_back(DirectionJson(d));
+  if (e.FitsExposure()) {
+    const ExposureBlocks blocks(e, exposure);
+    j["exposure_bound"] = json::object();
+    for (size_t v = 0; v < exposure.size(); ++v) {
+      const int g = blocks.IndexOf(e, int(v));
+      if (g < 0) continue;
+      const auto& sd = b.log_exposure_sd[g];
+      j["exposure_bound"][e.setup.scene.views[v].name] = sd ? json(exposure[v] * *sd) : json(nullptr);
+    }
+  }
+  return j;
+}
+
+json FisherToJson(const FisherResult& r, const Experiment& e) {
+  json j;
+  j["scene"] = e.setup.scene.path;
+  j["params"] = FurParamsToJson(r.params);
+  j["target_spp"] = r.options.target_spp;
+  j["spp"] = r.options.spp;
+  j["seed"] = r.options.seed;
+  j["effects"] = e.setup.effects.Summary();
+  j["free"] = NamesOf(FreeParameters(e.fixed));
+  std::vector<int> user_fixed;
+  for (int i : e.fixed) {
+    if (!IsFixed(e.frozen_by_effects, i)) user_fixed.push_back(i);
+  }
+  j["fixed"] = NamesOf(user_fixed);
+  j["frozen_by_effects"] = NamesOf(e.frozen_by_effects);
+  j.update(BoundsJson(r.bounds, e, r.exposure));
+  j["singular"] = r.bounds.singular;
+  j["cramer_rao"] = BoundsJson(r.cramer_rao, e, r.exposure);
+  j["pixels"] = {{"used", r.pixels}, {"covered", r.pool}, {"floored", r.sums.floored},
+                 {"variance_floor", r.sums.variance_floor}};
+  json matrix = json::array();
+  for (int a = 0; a < r.sums.curvature.rows(); ++a) {
+    json row = json::array();
+    for (int c = 0; c < r.sums.curvature.cols(); ++c) {
+      row.push_back(std::isfinite(r.sums.curvature(a, c)) ? json(r.sums.curvature(a, c)) : json(nullptr));
+    }
+    matrix.push_back(row);
+  }
+  j["curvature"] = matrix;
+  j["seconds"] = r.seconds;
+  return j;
+}
+
+std::string FisherTable(const FisherResult& r) {
+  std::ostringstream s;
+  char line[200];
+  std::snprintf(line, sizeof line, "%-10s %12s %10s %14s  %s\n", "parameter", "bound (sd)", "% range",
+                "Cramer-Rao %", "verdict");
+  s << line;
+  for (int i = 0; i < kNumFurParams; ++i) {
+    const bool fixed = r.bounds.verdict[i] == Verdict::kFixed;
+    std::snprintf(line, sizeof line, "%-10s %12s %10s %14s  %s\n", std::string(kFurParamNames[i]).c_str(),
+                  fixed ? "-" : Cell(r.bounds.sd[i], "%.4g").c_str(), fixed ? "-" : Cell(r.bounds.percent[i], "%.3g").c_str(),
+                  fixed ? "-" : Cell(r.cramer_rao.percent[i], "%.3g").c_str(),
+                  std::string(VerdictName(r.bounds.verdict[i])).c_str());
+    s << line;
+  }
+  if (!r.bounds.eigen.empty()) {
+    const FisherDirection& weakest = r.bounds.eigen.front();
+    s << "weakest direction (bound " << Cell(weakest.bound_percent, "%.3g") << "% along it):";
+    for (int i = 0; i < kNumFurParams; ++i) {
+      if (std::abs(weakest.vector[i]) >= 0.1) s << " " << kFurParamNames[i] << " " << Cell(weakest.vector[i], "%.2f");
+    }
+    s << "\n";
+  }
+  if (r.bounds.singular) s << "singular: some directions carry no usable information (bound none)\n";
+  return s.str();
+}
+
+}  // namespace hairceres

@@ -1,0 +1,278 @@
+// The Fisher information's linear algebra on hand-made matrices (bounds,
+// verdicts, a singular one, an exposure marginalised out), and on the tiny
+// scene: the bound against the scatter of many independent estimates.
+#include <cmath>
+#include <fstream>
+
+#include <Eigen/Dense>
+#include <gtest/gtest.h>
+
+#include "cost/image_metric.h"
+#include "cost/parameter_block.h"
+#include "cost/pixel_residual.h"
+#include "solve/experiment.h"
+#include "solve/fisher.h"
+#include "test_support.h"
+
+namespace hairceres {
+namespace {
+
+Eigen::MatrixXd Diagonal(const std::array<double, kNumFurParams>& d, int exposures = 0) {
+  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(kNumFurParams + exposures, kNumFurParams + exposures);
+  for (int i = 0; i < kNumFurParams; ++i) m(i, i) = d[i];
+  for (int g = 0; g < exposures; ++g) m(kNumFurParams + g, kNumFurParams + g) = 1.0;
+  return m;
+}
+
+TEST(FisherBounds, DiagonalInformationGivesOneOverItsRoot) {
+  // Information 1 / sd^2 in range units: sd 1%, 5% and 20% of the range.
+  std::array<double, kNumFurParams> d;
+  d.fill(1e4);
+  d[kEta] = 1.0 / (0.05 * 0.05);
+  d[kKappa] = 1.0 / (0.2 * 0.2);
+  const Eigen::MatrixXd f = Diagonal(d);
+  const FisherBounds b = SandwichBounds(f, f, {kG});
+  EXPECT_NEAR(*b.percent[kAlpha], 1.0, 1e-9);
+  EXPECT_NEAR(*b.sd[kAlpha], 0.01 * kFurParamBounds[kAlpha].range(), 1e-9);
+  EXPECT_NEAR(*b.percent[kEta], 5.0, 1e-9);
+  EXPECT_NEAR(*b.percent[kKappa], 20.0, 1e-9);
+  EXPECT_EQ(b.verdict[kAlpha], Verdict::kDetermined);
+  EXPECT_EQ(b.verdict[kEta], Verdict::kWeak);
+  EXPECT_EQ(b.verdict[kKappa], Verdict::kUndetermined);
+  EXPECT_EQ(b.verdict[kG], Verdict::kFixed);
+  EXPECT_FALSE(b.percent[kG]);
+  EXPECT_FALSE(b.singular);
+  // Nine free directions, the weakest (kappa) first.
+  ASSERT_EQ(b.eigen.size(), 9u);
+  EXPECT_NEAR(*b.eigen.front().bound_percent, 20.0, 1e-9);
+  EXPECT_NEAR(std::abs(b.eigen.front().vector[kKappa]), 1.0, 1e-12);
+  EXPECT_NEAR(b.eigen.front().value, 25.0, 1e-9);
+}
+
+TEST(FisherBounds, VerdictThresholds) {
+  EXPECT_EQ(VerdictOf(2.0), Verdict::kDetermined);
+  EXPECT_EQ(VerdictOf(2.0001), Verdict::kWeak);
+  EXPECT_EQ(VerdictOf(10.0), Verdict::kWeak);
+  EXPECT_EQ(VerdictOf(10.01), Verdict::kUndetermined);
+  EXPECT_EQ(VerdictOf(std::nullopt), Verdict::kUndetermined);
+  for (Verdict v : {Verdict::kDetermined, Verdict::kWeak, Verdict::kUndetermined, Verdict::kFixed}) {
+    EXPECT_EQ(VerdictFromName(VerdictName(v)), v);
+  }
+}
+
+TEST(FisherBounds, CorrelationWidensTheMarginalBound) {
+  // Two parameters of unit information and correlation rho: the marginal
+  // variance is 1 / (1 - rho^2), the directions' variances 1 / (1 -+ rho).
+  std::array<double, kNumFurParams> d;
+  d.fill(1e4);
+  d[kAlpha] = d[kBetaM] = 100.0;
+  Eigen::MatrixXd f = Diagonal(d);
+  const double rho = 0.96;
+  f(kAlpha, kBetaM) = f(kBetaM, kAlpha) = rho * 100.0;
+  const FisherBounds b = SandwichBounds(f, f, {});
+  EXPECT_NEAR(*b.percent[kAlpha], 10.0 / std::sqrt(1.0 - rho * rho), 1e-9);
+  EXPECT_NEAR(*b.eigen.front().bound_percent, 10.0 / std::sqrt(1.0 - rho), 1e-9);
+  EXPECT_NEAR(std::abs(b.eigen.front().vector[kAlpha]), std::sqrt(0.5), 1e-9);
+}
+
+TEST(FisherBounds, SingularInformationHasNoBoundWhereItIsBlind) {
+  // kappa and sigma_m_s enter only through their sum: that direction is
+  // determined, their difference not at all.
+  std::array<double, kNumFurParams> d;
+  d.fill(1e4);
+  d[kKappa] = d[kSigmaMS] = 1e4;
+  Eigen::MatrixXd f = Diagonal(d);
+  f(kKappa, kSigmaMS) = f(kSigmaMS, kKappa) = 1e4;
+  const FisherBounds b = SandwichBounds(f, f, {});
+  EXPECT_TRUE(b.singular);
+  EXPECT_FALSE(b.percent[kKappa]);
+  EXPECT_FALSE(b.percent[kSigmaMS]);
+  EXPECT_EQ(b.verdict[kKappa], Verdict::kUndetermined);
+  EXPECT_EQ(b.verdict[kSigmaMS], Verdict::kUndetermined);
+  EXPECT_NEAR(*b.percent[kAlpha], 1.0, 1e-9);  // the others keep theirs
+  EXPECT_FALSE(b.eigen.front().bound_percent);  // the blind direction first
+  EXPECT_NEAR(std::abs(b.eigen.front().vector[kKappa]), std::sqrt(0.5), 1e-9);
+  // A negative eigenvalue (the cross estimator's noise) is no information either.
+  f(kKappa, kSigmaMS) = f(kSigmaMS, kKappa) = 1.01e4;
+  EXPECT_FALSE(SandwichBounds(f, f, {}).percent[kKappa]);
+}
+
+TEST(FisherBounds, AnExposureIsMarginalisedOut) {
+  // A log-exposure row correlated with sigma_c_a (a darker cortex looks like
+  // a lower exposure): sigma_c_a's bound is that of the full inverse.
+  std::array<double, kNumFurParams> d;
+  d.fill(1e4);
+  d[kSigmaCA] = 400.0;
+  Eigen::MatrixXd f = Diagonal(d, 1);
+  f(kNumFurParams, kNumFurParams) = 400.0;
+  f(kSigmaCA, kNumFurParams) = f(kNumFurParams, kSigmaCA) = -0.8 * 400.0;
+  const FisherBounds b = SandwichBounds(f, f, {});
+  EXPECT_NEAR(*b.percent[kSigmaCA], 5.0 / std::sqrt(1.0 - 0.64), 1e-9);
+  ASSERT_EQ(b.log_exposure_sd.size(), 1u);
+  EXPECT_NEAR(*b.log_exposure_sd[0], 0.05 / std::sqrt(1.0 - 0.64), 1e-9);
+  // Without the exposure row sigma_c_a would seem four fifths better known.
+  const FisherBounds fixed_exposure = SandwichBounds(f.topLeftCorner(kNumFurParams, kNumFurParams),
+                                                     f.topLeftCorner(kNumFurParams, kNumFurParams), {});
+  EXPECT_NEAR(*fixed_exposure.percent[kSigmaCA], 5.0, 1e-9);
+}
+
+TEST(FisherBounds, SandwichOfAMisweightedLoss) {
+  // One parameter, two pixels of derivative 1 and target variances 1 and 4,
+  // weighted equally: Var = sum w^2 v / (sum w)^2 = 5 / 4, above the
+  // Cramér–Rao bound 1 / (1 + 1/4) = 4 / 5.
+  Eigen::MatrixXd h = Diagonal({}), m = Diagonal({}), f = Diagonal({});
+  const double r2 = std::pow(kFurParamBounds[kEta].range(), 2);
+  h(kEta, kEta) = 2.0 * r2;
+  m(kEta, kEta) = 5.0 * r2;
+  f(kEta, kEta) = 1.25 * r2;
+  std::vector<int> fixed;
+  for (int i = 0; i < kNumFurParams; ++i) {
+    if (i != kEta) fixed.push_back(i);
+  }
+  EXPECT_NEAR(*SandwichBounds(h, m, fixed).sd[kEta], std::sqrt(1.25), 1e-9);
+  EXPECT_NEAR(*SandwichBounds(f, f, fixed).sd[kEta], std::sqrt(0.8), 1e-9);
+}
+
+// TinyScene() (36 covered pixels) with two free parameters, at broad lobes:
+// at the seed truth (beta_m 2 degrees under a directional light) a pixel's
+// path values are so heavy-tailed that neither the bound's variance estimate
+// nor a sample's scatter settles in a test's budget.
+FurParams<double> BroadLobes() { return {{3.0, 10.0, 20.0, 1.55, 2.0, 0.4, 1.0, 5.0, 1.0, 0.3}}; }
+
+class FisherScatter : public testing::TempDirTest {
+ protected:
+  Experiment SetUp2() {
+    const std::string scene = (dir_ / "small.json").string(), truth = (dir_ / "truth.json").string();
+    std::ofstream(scene) << testing::TinyScene().dump();
+    std::ofstream(truth) << FurParamsToJson(BroadLobes()).dump();
+    ExperimentOptions o;
+    o.scene_path = scene;
+    o.init_path = truth;
+    o.fix = "alpha,beta_m,beta_n,l,kappa,sigma_m_s,sigma_m_a,g";
+    o.load_targets = false;
+    return SetUpExperiment(o);
+  }
+};
+
+// Each pixel's value and Jacobian at the truth from `spp` paths, through
+// PixelResidual (target 0, scale 1: residual -I, Jacobian -dI/dp).
+void ModelAt(const Experiment& e, const FurParams<double>& p, int spp, uint64_t seed, std::vector<double>* value,
+             std::vector<Eigen::Matrix<double, kNumFurParams, 1>>* jacobian) {
+  const PathRecords records = TracePixels(e, e.pool, p, spp, seed);
+  for (size_t j = 0; j < records.size(); ++j) {
+    const PixelResidual residual(records[j], 0.0, 1.0, e.setup.config);
+    double r = 0.0, jac[kNumFurParams];
+    double* jacobians[1] = {jac};
+    const double* params[1] = {p.v.data()};
+    ASSERT_TRUE(residual.Evaluate(params, &r, jacobians));
+    value->push_back(-r);
+    jacobian->push_back(-Eigen::Map<Eigen::Matrix<double, kNumFurParams, 1>>(jac));
+  }
+}
+
+TEST_F(FisherScatter, TheBoundIsTheScatterOfEstimatesFromNoisyTargets) {
+  const Experiment e = SetUp2();
+  const FurParams<double> truth = BroadLobes();
+  const std::array<int, 2> free = {kEta, kSigmaCA};
+  ASSERT_EQ(FreeParameters(e.fixed), std::vector<int>(free.begin(), free.end()));
+  constexpr int kTargetSpp = 256, kEstimates = 200;
+  // The bound, twice with independent paths: their difference shows its own noise.
+  FisherOptions fo;
+  fo.spp = 1024;
+  fo.target_spp = kTargetSpp;
+  fo.progress = false;
+  const FisherResult bound = ComputeFisher(e, truth, e.StartExposures(), fo);
+  fo.seed = 77;
+  const FisherResult again = ComputeFisher(e, truth, e.StartExposures(), fo);
+  // The estimator of our loss, linearised at the truth (the bound is a
+  // first-order one): a Gauss-Newton step from the truth onto each noisy
+  // target, with the metric's weights, on a model of many independent paths
+  // common to all targets (its noise then moves every estimate alike).
+  std::vector<double> model;
+  std::vector<Eigen::Matrix<double, kNumFurParams, 1>> jacobian;
+  ModelAt(e, truth, 8192, 0x5eed, &model, &jacobian);
+  Eigen::Matrix2d normal = Eigen::Matrix2d::Zero();
+  for (size_t j = 0; j < model.size(); ++j) {
+    const Eigen::Vector2d g(jacobian[j](free[0]), jacobian[j](free[1]));
+    normal += RelativeWeight(model[j]) * g * g.transpose();
+  }
+  std::array<std::vector<double>, 2> estimates;
+  for (int k = 0; k < kEstimates; ++k) {
+    // A target of kTargetSpp paths per pixel, as a render has.
+    const PathRecords target = TracePixels(e, e.pool, truth, kTargetSpp, HashSeed(0x7a, {uint64_t(k)}));
+    Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
+    for (size_t j = 0; j < model.size(); ++j) {
+      const double t = ReplayPath(*target[j], truth, e.setup.config);
+      rhs += RelativeWeight(model[j]) * (t - model[j]) * Eigen::Vector2d(jacobian[j](free[0]), jacobian[j](free[1]));
+    }
+    const Eigen::Vector2d step = normal.ldlt().solve(rhs);
+    for (int a = 0; a < 2; ++a) estimates[a].push_back(truth[free[a]] + step(a));
+  }
+  for (int a = 0; a < 2; ++a) {
+    double mean = 0.0, m2 = 0.0;
+    for (double x : estimates[a]) mean += x / kEstimates;
+    for (double x : estimates[a]) m2 += (x - mean) * (x - mean);
+    const double scatter = std::sqrt(m2 / (kEstimates - 1));
+    const int i = free[a];
+    ASSERT_TRUE(bound.bounds.sd[i] && again.bounds.sd[i]) << kFurParamNames[i];
+    // The sd of a sample sd of n normal draws is sd / sqrt(2 (n - 1)); the
+    // bound's own relative noise is about |b1 - b2| / (b1 + b2) * sqrt(2).
+    const double b1 = *bound.bounds.sd[i], b2 = *again.bounds.sd[i];
+    const double bound_noise = std::abs(b1 - b2) / (b1 + b2) * std::sqrt(2.0);
+    const double relative = std::sqrt(1.0 / (2.0 * (kEstimates - 1)) + bound_noise * bound_noise);
+    EXPECT_NEAR(b1 / scatter, 1.0, 3.0 * relative)
+        << kFurParamNames[i] << ": bound " << b1 << " (again " << b2 << "), scatter " << scatter;
+    std::printf("%s: bound %.4g / %.4g, scatter %.4g, tolerance %.3g\n", std::string(kFurParamNames[i]).c_str(), b1,
+                b2, scatter, 3.0 * relative);
+  }
+}
+
+}  // namespace
+}  // namespace hairceres
+
+namespace hairceres {
+namespace {
+
+class FisherCommand : public testing::TinySceneCliTest {};
+
+TEST_F(FisherCommand, WritesTheBoundsVerdictsAndDirections) {
+  const std::string out = (dir_ / "out" / "fisher.json").string();
+  const testing::CommandResult r =
+      Run("fisher --scene " + scene_ + " --params " + truth_ + " --spp 64 --target-spp 512 --fix g -o " + out);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("fisher"), std::string::npos);  // progress on stderr
+  const nlohmann::json j = nlohmann::json::parse(testing::ReadText(out));
+  EXPECT_EQ(j.at("target_spp"), 512);
+  EXPECT_EQ(j.at("params").at("eta"), SeedTruth().eta());
+  EXPECT_EQ(j.at("verdict").at("g"), "fixed");
+  EXPECT_TRUE(j.at("bound").at("g").is_null());
+  for (int i = 0; i < kNumFurParams - 1; ++i) {
+    const std::string name(kFurParamNames[i]);
+    const nlohmann::json& bound = j.at("bound").at(name);
+    const nlohmann::json& percent = j.at("bound_percent_of_range").at(name);
+    const auto verdict = VerdictFromName(j.at("verdict").at(name).get<std::string>());
+    ASSERT_TRUE(verdict) << name;
+    // The verdict follows the bound in % of the range, which is the bound over the range.
+    EXPECT_EQ(*verdict, VerdictOf(percent.is_null() ? std::nullopt : std::optional<double>(percent.get<double>())));
+    if (!bound.is_null()) EXPECT_NEAR(bound.get<double>() / kFurParamBounds[i].range() * 100.0, percent.get<double>(), 1e-9);
+  }
+  EXPECT_EQ(j.at("eigen").size(), size_t(kNumFurParams - 1));
+  EXPECT_TRUE(j.at("eigen").at(0).at("vector").contains("kappa"));
+  EXPECT_FALSE(j.contains("exposure_bound"));  // no fitted exposure
+}
+
+TEST_F(FisherCommand, BadInputIsOneLineAndExitTwo) {
+  const std::string out = (dir_ / "out" / "fisher.json").string();
+  const std::string bad = Write("in/bad.json", R"({"alpha": 1})");
+  for (const std::string& args : {"fisher --scene " + scene_ + " --params " + bad + " -o " + out,
+                                  "fisher --scene " + scene_ + " --params " + truth_ + " --fix nosuch -o " + out,
+                                  "fisher --scene " + scene_ + " --params " + truth_ + " -o /no/such/dir/f.json"}) {
+    const testing::CommandResult r = Run(args);
+    EXPECT_EQ(r.status, 2) << args << "\n" << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(out)) << args;
+  }
+}
+
+}  // namespace
+}  // namespace hairceres
