@@ -14,6 +14,7 @@
 
 #include "cost/parameter_block.h"
 #include "render/image_io.h"
+#include "solve/fisher.h"
 #include "test_support.h"
 
 namespace hairceres {
@@ -205,6 +206,21 @@ TEST_F(EstimateTest, ResultJsonHasTheDocumentedSchema) {
   }
   EXPECT_TRUE(r["uncertainty"]["sigma_c_a"].is_number());
   EXPECT_TRUE(r["uncertainty"]["beta_m"].is_null());  // fixed
+  // The Fisher verdict at the estimate; "undetermined" lists exactly the
+  // parameters whose verdict is undetermined, and their uncertainty is null.
+  ASSERT_TRUE(r["verdict"].is_object());
+  EXPECT_EQ(r["verdict"]["beta_m"], "fixed");
+  std::vector<std::string> undetermined;
+  for (const std::string_view name_view : kFurParamNames) {
+    const std::string name(name_view);
+    ASSERT_TRUE(r["verdict"][name].is_string()) << name;
+    ASSERT_TRUE(VerdictFromName(r["verdict"][name].get<std::string>())) << name;
+    if (r["verdict"][name] == "undetermined") {
+      undetermined.push_back(name);
+      EXPECT_TRUE(r["uncertainty"][name].is_null()) << name;
+    }
+  }
+  EXPECT_EQ(r["undetermined"], nlohmann::json(undetermined));
   EXPECT_TRUE(r["image_rel_mse"].is_number());
   EXPECT_GE(r["image_rel_mse"].get<double>(), 0.0);
   EXPECT_TRUE(r["wall_seconds"].is_number());

@@ -234,6 +234,9 @@ TEST_F(RunRecordTest, WritesAndReadsBackEveryField) {
   r.fixed = {"g"};
   r.frozen_by_effects = {"sigma_m_a"};
   r.undetermined = {"kappa"};
+  r.verdict[kKappa] = Verdict::kUndetermined;
+  r.verdict[kEta] = Verdict::kWeak;
+  r.verdict[kG] = Verdict::kFixed;
   r.notes = {"a note"};
   r.history = {{1.0 / 3.0, 0.5, SeedInitial()}, {2.0, 0.25, SeedTruth()}};
   r.history[0].params[kEta] = 1.0 / 7.0 + 1.0;
@@ -250,6 +253,7 @@ TEST_F(RunRecordTest, WritesAndReadsBackEveryField) {
   EXPECT_EQ(back.scene(), "s.json");
   EXPECT_EQ(back.NotEstimated(), (std::vector<std::string>{"g", "sigma_m_a"}));
   EXPECT_EQ(back.undetermined, r.undetermined);
+  EXPECT_EQ(back.verdict, r.verdict);
   EXPECT_EQ(back.notes, r.notes);
   ASSERT_EQ(back.history.size(), 2u);
   EXPECT_EQ(back.history[0].seconds, r.history[0].seconds);  // bit for bit

@@ -61,6 +61,7 @@ RunRecord Record(const Experiment& e, const EstimateOptions& o, const SolveResul
   r.effects = EffectsToJson(e.setup.effects, ev.energy ? &*ev.energy : nullptr);
   r.frozen_by_effects = NamesOf(e.frozen_by_effects);
   r.undetermined = ev.uncertainty.undetermined;
+  r.verdict = ev.uncertainty.verdict;
   r.notes = result.notes;
   r.history = result.history;
   return r;
@@ -128,8 +129,8 @@ RunRecord Estimate(const Experiment& e, const EstimateOptions& o) {
   }
   if (!ev.uncertainty.undetermined.empty()) {
     std::fprintf(stderr,
-                 "warning: the images cannot determine %s (uncertainty null: J is near-singular along them, or "
-                 "their sampling noise outweighs their signal there)\n",
+                 "warning: the images cannot determine %s (uncertainty null: their Fisher bound at the estimate "
+                 "exceeds 10%% of the range, or there is none)\n",
                  JoinNames(ev.uncertainty.undetermined).c_str());
   }
   WriteTargets(e, out);

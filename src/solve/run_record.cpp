@@ -92,6 +92,10 @@ json RunRecordToJson(const RunRecord& r) {
   j["effects"] = r.effects;
   j["frozen_by_effects"] = r.frozen_by_effects;
   j["undetermined"] = r.undetermined;
+  j["verdict"] = json::object();
+  for (int i = 0; i < kNumFurParams; ++i) {
+    j["verdict"][std::string(kFurParamNames[i])] = r.verdict[i] ? json(std::string(VerdictName(*r.verdict[i]))) : json(nullptr);
+  }
   if (!r.notes.empty()) j["notes"] = r.notes;
   return j;
 }
@@ -128,6 +132,13 @@ RunRecord RunRecordFromJson(const json& j, const std::string& source) {
     r.effects = j.value("effects", json(nullptr));
     r.frozen_by_effects = Names(j.value("frozen_by_effects", json::array()));
     r.undetermined = Names(j.value("undetermined", json::array()));
+    const json verdict = j.value("verdict", json::object());  // older records: none
+    for (int i = 0; i < kNumFurParams; ++i) {
+      const std::string name(kFurParamNames[i]);
+      if (!verdict.contains(name) || verdict[name].is_null()) continue;
+      r.verdict[i] = VerdictFromName(verdict[name].get<std::string>());
+      if (!r.verdict[i]) throw std::runtime_error("verdict of " + name + ": unknown \"" + verdict[name].get<std::string>() + "\"");
+    }
     r.notes = Names(j.value("notes", json::array()));
     return r;
   } catch (const json::exception& e) {

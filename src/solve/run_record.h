@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "render/fur_params.h"
+#include "solve/fisher.h"
 #include "solve/options.h"
 #include "solve/solve_result.h"
 
@@ -41,7 +42,9 @@ struct RunRecord {
   std::vector<std::string> fixed;              // --fix, by name
   nlohmann::json effects;                      // what was simulated (EffectsToJson)
   std::vector<std::string> frozen_by_effects;  // shown by no simulated effect
-  std::vector<std::string> undetermined;       // free, but the images do not determine them
+  std::vector<std::string> undetermined;       // free, but the images do not determine them (verdict undetermined)
+  // The Fisher information's verdict at the estimate; null: not computed.
+  std::array<std::optional<Verdict>, kNumFurParams> verdict;
   std::vector<std::string> notes;
   std::vector<HistoryRow> history;
 

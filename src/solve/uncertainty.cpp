@@ -60,10 +60,13 @@ std::optional<Covariances> ScaledCovariance(ceres::Problem* problem, double* y, 
   return c;
 }
 
-// J^T J and its noise from each pixel's paths replayed one by one.
+// J^T J and its noise from each pixel's paths replayed one by one, and each
+// pixel's two halves of paths for the Fisher information.
 PixelInformation Information(const Experiment& e, const std::vector<PixelRef>& pixels, const PathRecords& records,
-                             const FurParams<double>& p, const Exposures& exposure) {
+                             const FurParams<double>& p, const Exposures& exposure,
+                             std::vector<FisherPixel>* halves) {
   std::vector<PixelInformation> per_pixel(pixels.size());
+  halves->assign(pixels.size(), FisherPixel());
   FurParams<Jet10> pj;
   for (int i = 0; i < kNumFurParams; ++i) pj[i] = Jet10(p[i], i);
   const BcsdfParams<Jet10> prepared = PrepareBcsdfParams(pj, e.setup.config);
@@ -74,11 +77,54 @@ PixelInformation Information(const Experiment& e, const std::vector<PixelRef>& p
       ReplayPath(*records[j], prepared, nullptr, &path_values);
       const double s = exposure[pixels[j].view];  // J = s dI/dx
       per_pixel[j].AddPixel(path_values, s * s * RelativeWeight(pixels[j].level) / double(pixels.size()));
+      (*halves)[j] = FisherPixel::FromHalves(pixels[j].view, path_values);
     });
   });
   PixelInformation information;
   for (const PixelInformation& one : per_pixel) information.Add(one);
   return information;
+}
+
+// Each pixel's target variance: a rendered target's from its paths' spread
+// and path count; a given image's (a photo, whose noise is unknown) the mean
+// over its view's pixels of the product of the two halves' residuals,
+// (t - s I1)(t - s I2), unbiased for the squared error (noise and misfit).
+std::vector<double> TargetVariances(const Experiment& e, const std::vector<PixelRef>& pixels,
+                                    const std::vector<FisherPixel>& halves, const Exposures& exposure) {
+  std::vector<double> residual_sum(e.targets.size(), 0.0), squared_sum(e.targets.size(), 0.0);
+  std::vector<int> count(e.targets.size(), 0);
+  for (size_t j = 0; j < pixels.size(); ++j) {
+    const int v = pixels[j].view;
+    const double s = exposure[v], t = pixels[j].target;
+    const double cross = (t - s * halves[j].value[0]) * (t - s * halves[j].value[1]);
+    if (!std::isfinite(cross)) continue;
+    residual_sum[v] += cross;
+    squared_sum[v] += std::pow(t - s * 0.5 * (halves[j].value[0] + halves[j].value[1]), 2);
+    ++count[v];
+  }
+  std::vector<double> variance;
+  for (size_t j = 0; j < pixels.size(); ++j) {
+    const int v = pixels[j].view;
+    const double s = exposure[v];
+    if (e.target_spp[v] > 0) {
+      variance.push_back(s * s * halves[j].path_variance / e.target_spp[v]);
+    } else {
+      // The cross product can come out negative where the noise is small.
+      const double cross = residual_sum[v] / std::max(1, count[v]);
+      variance.push_back(cross > 0.0 ? cross : squared_sum[v] / std::max(1, count[v]));
+    }
+  }
+  return variance;
+}
+
+// The bound of our loss at the estimate, from the uncertainty's pixels.
+FisherBounds BoundsAtEstimate(const Experiment& e, const std::vector<PixelRef>& pixels,
+                              const std::vector<FisherPixel>& halves, const Exposures& exposure) {
+  std::vector<double> weight;
+  for (const PixelRef& px : pixels) weight.push_back(RelativeWeight(px.level));
+  const FisherSums sums = SumFisher(e, halves, exposure, TargetVariances(e, pixels, halves, exposure), weight,
+                                    double(e.pool.size()) / double(pixels.size()));
+  return SandwichBounds(sums.curvature, sums.spread, e.fixed);
 }
 
 }  // namespace
@@ -94,22 +140,16 @@ Uncertainty EstimateUncertainty(const Experiment& e, const FurParams<double>& p,
   for (const SampledPixel& s : sampler.Draw(count, rng)) pixels.push_back(sampler.pixel(s.index));
   const PathRecords records = TracePixels(e, pixels, p, deriv_spp, HashSeed(seed, {0x32}));
   FurParams<double> y = p;
-  std::vector<double> log_exposure;  // one block per fitted group, sized once
-  std::vector<int> block_of_group;
-  for (const ExposureGroup& g : e.exposure_groups) {
-    block_of_group.push_back(g.fitted ? int(log_exposure.size()) : -1);
-    if (g.fitted) log_exposure.push_back(std::log(exposure[g.views.front()]));
-  }
+  ExposureBlocks blocks(e, exposure);
   ceres::Problem problem;
   NonFiniteLog non_finite;
   for (size_t j = 0; j < pixels.size(); ++j) {
     const PixelRef& px = pixels[j];
     const double scale = std::sqrt(RelativeWeight(px.level) / double(pixels.size()));
-    const int b = block_of_group[e.view_group[px.view]];
-    if (b >= 0) {
+    if (double* log_exposure = blocks.Block(e, px.view)) {
       problem.AddResidualBlock(
           new ExposedPixelResidual(records[j], px.target, 0.0, scale, e.setup.config, px, &non_finite), nullptr,
-          y.v.data(), &log_exposure[b]);
+          y.v.data(), log_exposure);
     } else {
       const double s = exposure[px.view];
       problem.AddResidualBlock(new PixelResidual(records[j], px.target / s, scale * s, e.setup.config, px, &non_finite),
@@ -118,26 +158,30 @@ Uncertainty EstimateUncertainty(const Experiment& e, const FurParams<double>& p,
   }
   ConfigureFurParameterBlock(&problem, y.v.data(), e.fixed);
   const std::vector<int> free = FreeParameters(e.fixed);
-  if (free.empty() && log_exposure.empty()) return u;
-  const auto c = ScaledCovariance(&problem, y.v.data(), &log_exposure, free.size(), e.setup.threads);
-  if (!c) {
-    // A non-finite pixel makes the covariance fail: say which one.
-    if (non_finite.count() > 0) AddNote(notes, "uncertainty not computed: " + non_finite.Summary(e.ViewNames()));
-    return u;
-  }
-  const std::array<std::optional<double>, kNumFurParams> widen =
-      JacobianNoiseFactors(Information(e, pixels, records, p, exposure), e.fixed);
+  if (free.empty() && blocks.log_value.empty()) return u;
+  std::vector<FisherPixel> halves;
+  const PixelInformation information = Information(e, pixels, records, p, exposure, &halves);
+  const FisherBounds bounds = BoundsAtEstimate(e, pixels, halves, exposure);
+  for (int i = 0; i < kNumFurParams; ++i) u.verdict[i] = bounds.verdict[i];
+  u.bound_percent = bounds.percent;
+  const auto c = ScaledCovariance(&problem, y.v.data(), &blocks.log_value, free.size(), e.setup.threads);
+  // A non-finite pixel makes the covariance fail: say which one.
+  if (!c && non_finite.count() > 0) AddNote(notes, "uncertainty not computed: " + non_finite.Summary(e.ViewNames()));
+  const std::array<std::optional<double>, kNumFurParams> widen = JacobianNoiseFactors(information, e.fixed);
   for (int i : free) {
-    const double var = c->params[i * kNumFurParams + i];
-    if (!(var >= 0.0) || !std::isfinite(var) || !widen[i]) {
+    if (bounds.verdict[i] == Verdict::kUndetermined) {
       u.undetermined.push_back(std::string(kFurParamNames[i]));
       continue;
     }
-    u.sd[i] = std::sqrt(var) * *widen[i];
+    std::optional<double> sd = bounds.sd[i];
+    const double var = c ? c->params[i * kNumFurParams + i] : -1.0;
+    if (var >= 0.0 && std::isfinite(var) && widen[i]) sd = std::max(*sd, std::sqrt(var) * *widen[i]);
+    u.sd[i] = sd;
   }
+  if (!c) return u;
   // An exposure's: s times its log's (not widened by the Jacobians' noise).
   for (size_t v = 0; v < exposure.size(); ++v) {
-    const int b = block_of_group[e.view_group[v]];
+    const int b = blocks.IndexOf(e, int(v));
     if (b < 0 || !(c->log_exposure[b] >= 0.0) || !std::isfinite(c->log_exposure[b])) continue;
     u.exposure_sd[v] = exposure[v] * std::sqrt(c->log_exposure[b]);
   }

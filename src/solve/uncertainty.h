@@ -2,8 +2,12 @@
 // subset, scaled by the residuals' variance and widened by the factor by which
 // the Jacobians' own sampling noise overstates their information
 // (cost/jacobian_noise.h). Null for fixed parameters and for those the images
-// cannot determine: their direction lies in the near-null space of J, or of
-// J^T J without its noise.
+// cannot determine. Which those are is the Fisher information's verdict
+// (solve/fisher.h) at the estimate, from the same paths split into two
+// independent halves: a parameter whose bound exceeds 10% of its range is
+// undetermined (null). A determined or weak one gets the larger of the
+// widened covariance's sd and the bound, as no unbiased estimate beats the
+// bound.
 #pragma once
 
 #include <array>
@@ -13,12 +17,17 @@
 #include <vector>
 
 #include "solve/experiment.h"
+#include "solve/fisher.h"
 
 namespace hairceres {
 
 struct Uncertainty {
   std::array<std::optional<double>, kNumFurParams> sd;
-  std::vector<std::string> undetermined;  // names of the free parameters left null
+  std::vector<std::string> undetermined;  // names of the free parameters left null: verdict undetermined
+  // The Fisher verdict at the estimate (fixed for fixed parameters); null
+  // when it was not computed.
+  std::array<std::optional<Verdict>, kNumFurParams> verdict;
+  std::array<std::optional<double>, kNumFurParams> bound_percent;  // the bound of our loss, % of the range
   std::vector<std::optional<double>> exposure_sd;  // per view: null where fixed (or not computed)
 };
 
