@@ -88,6 +88,7 @@ set(E2E_SUITES
   EstimateStart.*     # 25-55 s (AtTheTruthWorks 55 s)
   CompareReport.*     # 41-42 s: each ChromiumLoadsThePage test makes its own report run
   SweepReport.*       # 13-19 s
+  SuiteReport.*       # suite --quick, run once for both tests
   ReportInterrupt.*   # Ctrl-C during compare and sweep, 5-13 s
   Interrupt.*         # Ctrl-C during render and estimates, 2-7 s
   ProbeCommand.*      # 2-7 s

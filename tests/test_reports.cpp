@@ -413,6 +413,52 @@ TEST_F(SweepReport, ChromiumLoadsThePage) {
   ExpectChromiumLoads(Out() / "report.html", "Accuracy against time", 0);
 }
 
+// `suite --quick`: the tiny scene, the seed truth and two random ones.
+struct SuiteCommand {
+  static constexpr const char* kName = "SuiteReport";
+  static std::string Args(const fs::path&) { return "suite --quick --threads 2"; }
+};
+using SuiteReport = SharedRunTest<SuiteCommand>;
+
+TEST_F(SuiteReport, SuiteJsonJudgesEachParameterByItsVerdict) {
+  ASSERT_EQ(Run().status, 0) << Run().err;
+  const json j = json::parse(ReadText(Out() / "suite.json"));
+  EXPECT_EQ(j["finished"], true);
+  ASSERT_EQ(j["runs"].size(), 3u);  // seed, uniform1, light1; one start
+  EXPECT_EQ(j["runs"][0]["truth"], "seed");
+  EXPECT_EQ(j["runs"][2]["kind"], "light");
+  for (const json& run : j["runs"]) {
+    SCOPED_TRACE(run["truth"].get<std::string>());
+    EXPECT_GT(run["wall_seconds"].get<double>(), 0.0);
+    EXPECT_TRUE(fs::exists(fs::path(run["dir"].get<std::string>()) / "result.json"));
+    for (const auto& [name, p] : run["params"].items()) {
+      SCOPED_TRACE(name);
+      const std::string verdict = p["verdict"];
+      if (run["kind"] == "light" && (name == "sigma_c_a" || name == "sigma_m_a")) {
+        EXPECT_LE(p["truth"].get<double>(), 1.0);
+      }
+      const double error = std::abs(p["error_percent_of_range"].get<double>());
+      if (verdict == "determined") {
+        EXPECT_EQ(p["pass"], error <= 5.0);
+      } else if (verdict == "undetermined") {
+        EXPECT_EQ(p["pass"], p["reported_undetermined"]);
+      } else {
+        EXPECT_TRUE(p["pass"].is_null());
+      }
+    }
+  }
+  const std::string html = ReadText(Out() / "report.html");
+  EXPECT_TRUE(testing::CheckHtml(html).problems.empty());
+  EXPECT_EQ(html.find("src=\"http"), std::string::npos);  // self-contained
+  EXPECT_NE(html.find("<svg"), std::string::npos);
+}
+
+TEST_F(SuiteReport, ChromiumLoadsThePage) {
+  if (ChromiumPath().empty()) GTEST_SKIP() << kNoChromium;
+  ASSERT_EQ(Run().status, 0) << Run().err;
+  ExpectChromiumLoads(Out() / "report.html", "Accuracy suite", 0);
+}
+
 TEST(HtmlChecker, RejectsBadNestingAndUnclosedElements) {
   EXPECT_TRUE(testing::CheckHtml("<!DOCTYPE html><html><body><p>a<br>b<img src='x.png'></p><svg><circle/></svg></body></html>")
                   .problems.empty());

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "report/compare.h"
+#include "report/suite.h"
 #include "report/sweep.h"
 #include "solve/fisher.h"
 #include "solve/options.h"
@@ -96,5 +97,9 @@ struct FisherCommandOptions {
 
 CLI::App* AddFisherCommand(CLI::App& app, FisherCommandOptions* options);
 int RunFisherCommand(const FisherCommandOptions& options);
+
+// `hairceres suite`: accuracy on random truths against the Fisher bound.
+CLI::App* AddSuiteCommand(CLI::App& app, SuiteOptions* options);
+int RunSuiteCommand(SuiteOptions options, const CLI::App& command);
 
 }  // namespace hairceres

@@ -21,6 +21,8 @@ struct Commands {
   hairceres::SweepOptions sweep;
   hairceres::ProbeCommandOptions probe;
   hairceres::FisherCommandOptions fisher;
+  hairceres::SuiteOptions suite;
+  const CLI::App* suite_app = nullptr;
   const CLI::App* compare_app = nullptr;
   const CLI::App* sweep_app = nullptr;
 };
@@ -36,6 +38,7 @@ void AddCommands(CLI::App& app, Commands* c) {
   c->sweep_app = hairceres::AddSweepCommand(app, &c->sweep);
   hairceres::AddProbeCommand(app, &c->probe);
   hairceres::AddFisherCommand(app, &c->fisher);
+  c->suite_app = hairceres::AddSuiteCommand(app, &c->suite);
 }
 
 int Run(const CLI::App& app, const Commands& c) {
@@ -46,6 +49,7 @@ int Run(const CLI::App& app, const Commands& c) {
   if (app.got_subcommand("sweep")) return hairceres::RunSweepCommand(c.sweep, *c.sweep_app);
   if (app.got_subcommand("probe")) return hairceres::RunProbeCommand(c.probe);
   if (app.got_subcommand("fisher")) return hairceres::RunFisherCommand(c.fisher);
+  if (app.got_subcommand("suite")) return hairceres::RunSuiteCommand(c.suite, *c.suite_app);
   return hairceres::RunEstimateCommand(c.estimate);
 }
 
