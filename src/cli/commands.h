@@ -7,7 +7,9 @@
 #include <vector>
 
 #include "report/compare.h"
+#include "report/suite.h"
 #include "report/sweep.h"
+#include "solve/fisher.h"
 #include "solve/options.h"
 #include "solve/probe.h"
 
@@ -82,5 +84,22 @@ struct ProbeCommandOptions {
 
 CLI::App* AddProbeCommand(CLI::App& app, ProbeCommandOptions* options);
 int RunProbeCommand(const ProbeCommandOptions& options);
+
+// `hairceres fisher`: the Fisher information at a parameter file and the
+// bound it puts on each parameter (src/solve/fisher.h); writes JSON and
+// prints a table.
+struct FisherCommandOptions {
+  ExperimentOptions experiment;  // scene, fix, threads, defensive share
+  std::string params_path;
+  FisherOptions fisher;
+  std::string out_path = "fisher.json";
+};
+
+CLI::App* AddFisherCommand(CLI::App& app, FisherCommandOptions* options);
+int RunFisherCommand(const FisherCommandOptions& options);
+
+// `hairceres suite`: accuracy on random truths against the Fisher bound.
+CLI::App* AddSuiteCommand(CLI::App& app, SuiteOptions* options);
+int RunSuiteCommand(SuiteOptions options, const CLI::App& command);
 
 }  // namespace hairceres

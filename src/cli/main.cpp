@@ -20,6 +20,9 @@ struct Commands {
   hairceres::CompareOptions compare;
   hairceres::SweepOptions sweep;
   hairceres::ProbeCommandOptions probe;
+  hairceres::FisherCommandOptions fisher;
+  hairceres::SuiteOptions suite;
+  const CLI::App* suite_app = nullptr;
   const CLI::App* compare_app = nullptr;
   const CLI::App* sweep_app = nullptr;
 };
@@ -34,6 +37,8 @@ void AddCommands(CLI::App& app, Commands* c) {
   c->compare_app = hairceres::AddCompareCommand(app, &c->compare);
   c->sweep_app = hairceres::AddSweepCommand(app, &c->sweep);
   hairceres::AddProbeCommand(app, &c->probe);
+  hairceres::AddFisherCommand(app, &c->fisher);
+  c->suite_app = hairceres::AddSuiteCommand(app, &c->suite);
 }
 
 int Run(const CLI::App& app, const Commands& c) {
@@ -43,6 +48,8 @@ int Run(const CLI::App& app, const Commands& c) {
   if (app.got_subcommand("compare")) return hairceres::RunCompareCommand(c.compare, *c.compare_app);
   if (app.got_subcommand("sweep")) return hairceres::RunSweepCommand(c.sweep, *c.sweep_app);
   if (app.got_subcommand("probe")) return hairceres::RunProbeCommand(c.probe);
+  if (app.got_subcommand("fisher")) return hairceres::RunFisherCommand(c.fisher);
+  if (app.got_subcommand("suite")) return hairceres::RunSuiteCommand(c.suite, *c.suite_app);
   return hairceres::RunEstimateCommand(c.estimate);
 }
 
