@@ -43,19 +43,33 @@ target_compile_definitions(hairceres_tests PRIVATE
 add_dependencies(hairceres_tests hairceres hairceres_make_photo)
 include(GoogleTest)
 
-# hairceres_test_group(NAME LABELS label... TIMEOUT seconds FILTER gtest-filter [COST seconds] [ONE_PROCESS])
+# hairceres_test_group(NAME LABELS label... TIMEOUT seconds FILTER gtest-filter [COST seconds]
+#                      [ONE_PROCESS | PER_SUITE])
 # registers the gtest tests that FILTER selects, one ctest test each
-# (gtest_discover_tests, names without parameter values), or with ONE_PROCESS
+# (gtest_discover_tests, names without parameter values); with ONE_PROCESS
 # a single ctest test NAME that runs them all in one process, for tests that
-# share what they build once per process. A group whose filter selects no test
-# becomes a failing test NAME_matches_no_test. COST (a test's typical time)
-# makes ctest start the long tests first on a build folder that has not
-# recorded their times yet.
+# share what they build once per process; with PER_SUITE one ctest test per
+# gtest suite (named after the suite, e.g. BcsdfSampling or Scene/SceneErrors),
+# running the suite's selected tests in one process: the binary's start (0.4 s
+# of CPU: it loads 270 shared libraries) is then paid once per suite, not once
+# per test. A ONE_PROCESS or PER_SUITE test counts as skipped only when every
+# test in it skipped (a partial skip passes; its output names the skipped
+# test). A group whose filter selects no test becomes a failing test
+# NAME_matches_no_test. COST (a test's typical time) makes ctest start the long
+# tests first on a build folder that has not recorded their times yet.
 set(HAIRCERES_TEST_LABELS_FILE ${CMAKE_CURRENT_BINARY_DIR}/hairceres_test_labels.cmake)
 file(WRITE ${HAIRCERES_TEST_LABELS_FILE} "# Written by tests/CMakeLists.txt: the labels of the discovered tests.\n")
+# gtest's brief summary when every test that ran skipped and none failed (a
+# failure's list follows the SKIPPED line, so the output would not end there).
+set(HAIRCERES_ALL_SKIPPED "\\[  PASSED  \\] 0 tests\\.\n\\[  SKIPPED \\] [0-9]+ tests?\\.\n*$")
 function(hairceres_test_group name)
-  cmake_parse_arguments(PARSE_ARGV 1 arg "ONE_PROCESS" "TIMEOUT;FILTER;COST" "LABELS")
+  cmake_parse_arguments(PARSE_ARGV 1 arg "ONE_PROCESS;PER_SUITE" "TIMEOUT;FILTER;COST" "LABELS")
   set(env "HAIRCERES_CACHE_DIR=${PROJECT_BINARY_DIR}/cache")
+  if("unit" IN_LIST arg_LABELS AND (arg_ONE_PROCESS OR arg_PER_SUITE))
+    # testing::RunCli fails a unit-tier test that runs the CLI (its suite
+    # belongs in E2E_SUITES): it would also run under ASan by default.
+    list(APPEND env "HAIRCERES_TEST_NO_CLI=1")
+  endif()
   if(NOT arg_COST)
     set(arg_COST 0)
   endif()
@@ -67,7 +81,23 @@ function(hairceres_test_group name)
     add_test(NAME ${name} COMMAND hairceres_tests --gtest_brief=1 "--gtest_filter=${arg_FILTER}")
     set_tests_properties(${name} PROPERTIES LABELS "${arg_LABELS}" TIMEOUT ${arg_TIMEOUT} COST ${arg_COST}
       ENVIRONMENT "${env}"
-      SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]" FAIL_REGULAR_EXPRESSION " 0 tests from 0 test suites ran")
+      SKIP_REGULAR_EXPRESSION "${HAIRCERES_ALL_SKIPPED}" FAIL_REGULAR_EXPRESSION " 0 tests from 0 test suites ran")
+  elseif(arg_PER_SUITE)
+    # The suites are known once the binary is built: ctest lists them when it
+    # reads the tests (tests/per_suite_tests.cmake).
+    set(script ${CMAKE_CURRENT_BINARY_DIR}/hairceres_${name}_suites.cmake)
+    string(JOIN "\n" content
+      "set(exe [==[$<TARGET_FILE:hairceres_tests>]==])"
+      "set(group [==[${name}]==])"
+      "set(filter [==[${arg_FILTER}]==])"
+      "set(labels [==[${arg_LABELS}]==])"
+      "set(timeout ${arg_TIMEOUT})"
+      "set(cost ${arg_COST})"
+      "set(env [==[${env}]==])"
+      "set(all_skipped [==[${HAIRCERES_ALL_SKIPPED}]==])"
+      "include([==[${CMAKE_CURRENT_SOURCE_DIR}/per_suite_tests.cmake]==])\n")
+    file(GENERATE OUTPUT ${script} CONTENT "${content}")
+    set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${script})
   else()
     # gtest_discover_tests' PROPERTIES cannot hold a list (two labels): the
     # labels are set from the file below, once ctest has read the tests.
@@ -86,8 +116,9 @@ endfunction()
 set(E2E_SUITES
   EstimateTest.*      # estimates, 13-103 s (LmWithoutMedulla... 103 s, AdamStepDecays... 58 s)
   EstimateStart.*     # 25-55 s (AtTheTruthWorks 55 s)
-  CompareReport.*     # 41-42 s: each ChromiumLoadsThePage test makes its own report run
-  SweepReport.*       # 13-19 s
+  CompareSeedsReport.* # 25-28 s a run (at load 8-10), three seeds of each solver; shared
+  CompareReport.*     # 41-42 s a run, shared by its tests (E2E_SHARED_RUN below)
+  SweepReport.*       # 13-19 s a run, shared too
   ReportInterrupt.*   # Ctrl-C during compare and sweep, 5-13 s
   Interrupt.*         # Ctrl-C during render and estimates, 2-7 s
   ProbeCommand.*      # 2-7 s
@@ -118,20 +149,30 @@ set(SLOW_MONTE_CARLO
   BcsdfSampling.DefensiveShareLetsReplaysReachNewScatteredLobes    # 4.0 s, ASan 147 s
   FiberScene.ThinBentFiberHasExactSilhouette)                      # 1.9 s, ASan 146 s
 
-# unit: everything else, 1.3-2.3 s each as ctest runs them, one process each
-# (of which the binary's start is 0.5 s: it loads 270 shared libraries; 36 s
-# for all of them in one process); under ASan at most 69 s
+# unit: everything else, one ctest test per gtest suite (PER_SUITE: 52 suites
+# for 307 tests; one process per test spent 0.4 s of CPU on each start, 2 min
+# of CPU for the tier); under ASan at most 69 s a test
 # (PathTracer.DerivativeImages...; FurProblem.BoundsHold... 64 s).
+
+# The report suites whose tests share one run of the report command, made once
+# per process (SharedRunTest in test_reports.cpp): one process each, so that
+# the run is made once, not once per test (the page test made its own).
+set(E2E_SHARED_RUN CompareReport CompareSeedsReport SweepReport)
 
 string(JOIN ":" e2e_suites ${E2E_SUITES})
 string(JOIN ":" e2e_quick ${E2E_QUICK})
+list(TRANSFORM E2E_SHARED_RUN APPEND ".*" OUTPUT_VARIABLE e2e_shared_run)
+string(JOIN ":" e2e_shared_run ${e2e_shared_run})
 string(JOIN ":" slow_medulla ${SLOW_MEDULLA})
 string(JOIN ":" slow_monte_carlo ${SLOW_MONTE_CARLO})
-hairceres_test_group(e2e_long LABELS e2e TIMEOUT 600 COST 30 FILTER "${e2e_suites}-${e2e_quick}")
+hairceres_test_group(e2e_long LABELS e2e TIMEOUT 600 COST 30 FILTER "${e2e_suites}-${e2e_quick}:${e2e_shared_run}")
+foreach(suite IN LISTS E2E_SHARED_RUN)
+  hairceres_test_group(${suite} LABELS e2e TIMEOUT 600 COST 60 ONE_PROCESS FILTER "${suite}.*")
+endforeach()
 hairceres_test_group(e2e_quick LABELS e2e sanitize TIMEOUT 120 COST 8 FILTER "${e2e_quick}")
 hairceres_test_group(medulla_profiles LABELS slow TIMEOUT 300 COST 20 ONE_PROCESS FILTER "${slow_medulla}")
 hairceres_test_group(monte_carlo LABELS slow TIMEOUT 120 COST 5 FILTER "${slow_monte_carlo}")
-hairceres_test_group(unit LABELS unit sanitize TIMEOUT 60
+hairceres_test_group(unit LABELS unit sanitize TIMEOUT 180 PER_SUITE
   FILTER "-${e2e_suites}:${slow_medulla}:${slow_monte_carlo}")
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${HAIRCERES_TEST_LABELS_FILE})
 

@@ -169,7 +169,16 @@ struct CommandResult {
 
 // Runs `hairceres <args>` (the CLI under test) through the shell, capturing
 // stdout and stderr in files of `dir`.
+// ctest runs the unit tier with HAIRCERES_TEST_NO_CLI set (tests/CMakeLists.txt):
+// a test there that runs the CLI fails, naming where its suite belongs.
+inline void ExpectNotInTheUnitTier() {
+  if (std::getenv("HAIRCERES_TEST_NO_CLI")) {
+    ADD_FAILURE() << "a unit-tier test runs the CLI: add its suite to E2E_SUITES in tests/CMakeLists.txt";
+  }
+}
+
 inline CommandResult RunCli(const std::string& args, const std::filesystem::path& dir) {
+  ExpectNotInTheUnitTier();
   const std::string out = (dir / "stdout").string(), err = (dir / "stderr").string();
   const std::string cmd = std::string(HAIRCERES_CLI) + " " + args + " >" + out + " 2>" + err;
   CommandResult r;
@@ -202,6 +211,7 @@ class CliTest : public TempDirTest {
   // Starts the CLI with `args` (no shell), stdout and stderr to files in dir_,
   // with this process's environment but for `env` ("NAME=value" each).
   pid_t Start(const std::vector<std::string>& args, const std::vector<std::string>& env = {}) {
+    ExpectNotInTheUnitTier();
     std::vector<std::string> argv_text = {HAIRCERES_CLI};
     argv_text.insert(argv_text.end(), args.begin(), args.end());
     std::vector<char*> argv;
