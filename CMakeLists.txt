@@ -33,6 +33,27 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 find_package(Threads REQUIRED)
 
+# Precompiled headers (clang: the Sanitize build of scripts/sanitize.sh): the
+# third-party headers that most files of a target include (Eigen, Ceres' Jet,
+# nlohmann/json, glog; CLI11 in the CLI, gtest in the tests) and the standard
+# headers they share are parsed once per target, not once per file. Measured
+# as CPU time per file (2026-12-17, Sanitize, clang 14): render 64.2 s -> 33.5
+# s for its 16 files plus 5.0 s for the header, cost 13.0 -> 2.7 s (4 files)
+# plus 5.1 s. With GCC (Release) they pay nothing back: each target's .gch costs
+# 9.8-13.6 s of CPU (136 MB) and saves about that much (libraries 275.6 ->
+# 231.3 s for 44 files against 40.7 s of .gch; the CLI, whose time is CLI11's
+# code generation, about 1 s a file), so GCC builds without them.
+# -DHAIRCERES_PCH=OFF builds without them (each file must still include what it
+# uses: the Release build checks that).
+option(HAIRCERES_PCH "Precompile the heavy third-party headers of each target (clang)" ON)
+set(HAIRCERES_PCH_COMMON <vector> <string> <cmath> <algorithm> <filesystem> <sstream> <fstream> <optional>
+                         <Eigen/Core> <Eigen/Geometry> <ceres/jet.h> <nlohmann/json.hpp> <glog/logging.h>)
+function(hairceres_precompile target)
+  if(HAIRCERES_PCH AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    target_precompile_headers(${target} PRIVATE ${HAIRCERES_PCH_COMMON} ${ARGN})
+  endif()
+endfunction()
+
 add_subdirectory(render)
 add_subdirectory(cost)
 add_subdirectory(src)

@@ -6,3 +6,4 @@ target_include_directories(hairceres_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/i
 target_link_libraries(hairceres_render PUBLIC Eigen3::Eigen Ceres::ceres glog::glog
                                               nlohmann_json::nlohmann_json Threads::Threads
                                        PRIVATE embree TBB::tbb PkgConfig::OIIO)
+hairceres_precompile(hairceres_render)

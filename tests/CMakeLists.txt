@@ -41,6 +41,7 @@ target_compile_definitions(hairceres_tests PRIVATE
   HAIRCERES_MAKE_PHOTO="$<TARGET_FILE:hairceres_make_photo>")
 # The e2e tests spawn the CLI (and the photo maker).
 add_dependencies(hairceres_tests hairceres hairceres_make_photo)
+hairceres_precompile(hairceres_tests <gtest/gtest.h>)
 include(GoogleTest)
 
 # hairceres_test_group(NAME LABELS label... TIMEOUT seconds FILTER gtest-filter [COST seconds]
