@@ -194,12 +194,11 @@ TEST_F(EstimateTest, PhotoWithUnknownExposureNoiseAndClutterIsFitted) {
   EXPECT_TRUE(r["truth"].is_null());
   EXPECT_EQ(r["exposure_fitted"], nlohmann::json({"front"}));
   ASSERT_TRUE(r["exposure_uncertainty"]["front"].is_number());
-  // The goal is 2%; on this small image the exposure trades off
-  // against sigma_c_a and the photo's black-clipped noise lifts its dark
-  // pixels: seeds 2 and 5 ended 6.7% and 8.9% high (0.320, 0.327), with
-  // sigma_c_a 0.43 and 0.46 against 0.41
-  // (docs/experiments/2026-12-17-photo-fitting.md). Without the fit the
-  // exposure stays at 1, 3.3 times off.
+  // This image determines the exposure to 4.7% (one sd of its log, the
+  // Fisher bound at the truth with beta_n, eta, l and sigma_c_a free:
+  // `hairceres fisher`); seeds 2 and 5 ended 6.7% and 8.9% high (0.320,
+  // 0.327). 12% is 2.5 bounds (docs/experiments/2026-12-17-photo-fitting.md).
+  // Without the fit the exposure stays at 1, 3.3 times off.
   const double exposure = r["exposure"]["front"].get<double>();
   EXPECT_NEAR(exposure, kExposure, 0.12 * kExposure);
   const FurParams<double> est = Params(r["params"]);
