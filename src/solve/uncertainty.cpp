@@ -168,18 +168,23 @@ Uncertainty EstimateUncertainty(const Experiment& e, const FurParams<double>& p,
   const auto c = ScaledCovariance(&problem, y.v.data(), &blocks.log_value, free.size(), e.setup.threads);
   // A non-finite pixel makes the covariance fail: say which one.
   if (!c && non_finite.count() > 0) AddNote(notes, "uncertainty not computed: " + non_finite.Summary(e.ViewNames()));
+  if (!c) return u;
   const std::array<std::optional<double>, kNumFurParams> widen = JacobianNoiseFactors(information, e.fixed);
+  // The verdict is reported beside the covariance, not in its place: where
+  // the paths' values are heavy-tailed (the default scene at 2 x 128 paths)
+  // the cross estimate of the information is indefinite and would call every
+  // parameter undetermined (docs/experiments/2026-12-17-photo-fitting.md).
+  // Where the bound exists, no sd is reported below it.
   for (int i : free) {
-    if (bounds.verdict[i] == Verdict::kUndetermined) {
+    const double var = c->params[i * kNumFurParams + i];
+    if (!(var >= 0.0) || !std::isfinite(var) || !widen[i]) {
       u.undetermined.push_back(std::string(kFurParamNames[i]));
       continue;
     }
-    std::optional<double> sd = bounds.sd[i];
-    const double var = c ? c->params[i * kNumFurParams + i] : -1.0;
-    if (var >= 0.0 && std::isfinite(var) && widen[i]) sd = std::max(*sd, std::sqrt(var) * *widen[i]);
+    double sd = std::sqrt(var) * *widen[i];
+    if (bounds.sd[i]) sd = std::max(sd, *bounds.sd[i]);
     u.sd[i] = sd;
   }
-  if (!c) return u;
   // An exposure's: s times its log's (not widened by the Jacobians' noise).
   for (size_t v = 0; v < exposure.size(); ++v) {
     const int b = blocks.IndexOf(e, int(v));
