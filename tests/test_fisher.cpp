@@ -254,7 +254,9 @@ TEST_F(FisherCommand, WritesTheBoundsVerdictsAndDirections) {
     ASSERT_TRUE(verdict) << name;
     // The verdict follows the bound in % of the range, which is the bound over the range.
     EXPECT_EQ(*verdict, VerdictOf(percent.is_null() ? std::nullopt : std::optional<double>(percent.get<double>())));
-    if (!bound.is_null()) EXPECT_NEAR(bound.get<double>() / kFurParamBounds[i].range() * 100.0, percent.get<double>(), 1e-9);
+    if (!bound.is_null()) {
+      EXPECT_NEAR(bound.get<double>() / kFurParamBounds[i].range() * 100.0, percent.get<double>(), 1e-9);
+    }
   }
   EXPECT_EQ(j.at("eigen").size(), size_t(kNumFurParams - 1));
   EXPECT_TRUE(j.at("eigen").at(0).at("vector").contains("kappa"));
