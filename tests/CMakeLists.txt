@@ -90,6 +90,7 @@ set(E2E_SUITES
   SweepReport.*       # 13-19 s
   ReportInterrupt.*   # Ctrl-C during compare and sweep, 5-13 s
   Interrupt.*         # Ctrl-C during render and estimates, 2-7 s
+  InterruptPhases.*   # Ctrl-C and SIGTERM at moments of every phase, TIME s
   ProbeCommand.*      # 2-7 s
   BadInput.*          # 4-16 s
   CliTest.*)          # 2-8 s

@@ -2,6 +2,7 @@
 // replay against tracing per path (goal: replay >= 10x cheaper), the
 // derivative pass against the radiance-only pass (goal: <= 2x), and one
 // thread against two (goal: >= 1.7x).
+#include <atomic>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -128,6 +129,33 @@ void BM_TracePaths(benchmark::State& state) {
   state.SetItemsProcessed(int64_t(paths));
 }
 BENCHMARK(BM_TracePaths)->Unit(benchmark::kMillisecond);
+
+// The same pixels with 64 paths each, without (arg 0) and with (arg 1) a
+// cancel check, which TracePixel polls every PathTracer::kCancelGrain paths
+// (as the estimate's traces and the renders do). One thread.
+void BM_TracePixelPolled(benchmark::State& state) {
+  const SceneSetup* s = Setup("data/scenes/default.json");
+  const PathTracer tracer(*s->fibers, s->scene.views[0], 0, s->scene.background, s->config,
+                          s->render_settings);
+  const Camera& cam = s->scene.views[0].camera;
+  std::atomic<bool> stop{false};
+  const CancelCheck cancelled =
+      state.range(0) != 0 ? CancelCheck([&] { return stop.load(std::memory_order_relaxed); }) : CancelCheck();
+  PathRecord record;
+  RenderCounters c;
+  uint64_t paths = 0;
+  for (auto _ : state) {
+    for (int y = cam.height / 4; y < 3 * cam.height / 4; y += 8) {
+      for (int x = cam.width / 4; x < 3 * cam.width / 4; x += 8) {
+        record.Clear();
+        benchmark::DoNotOptimize(tracer.TracePixel(x, y, SeedTruth(), 64, 1, &record, &c, cancelled));
+        paths += 64;
+      }
+    }
+  }
+  state.SetItemsProcessed(int64_t(paths));
+}
+BENCHMARK(BM_TracePixelPolled)->ArgName("polled")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 template <typename T>
 void BM_ReplayPaths(benchmark::State& state) {

@@ -40,23 +40,7 @@ class Interrupt : public testing::TinySceneCliTest {
     return Write("in/larger.json", doc.dump());
   }
 
-  // The estimate's result.json after an interruption: the schema's keys,
-  // "interrupted": true, and finite parameters inside their bounds.
-  json ExpectInterruptedResult(const fs::path& folder) {
-    const json result = json::parse(ReadText(folder / "result.json"));
-    EXPECT_TRUE(result["interrupted"].get<bool>());
-    for (int i = 0; i < kNumFurParams; ++i) {
-      const std::string name(kFurParamNames[i]);
-      const double v = result["params"][name].get<double>();
-      EXPECT_TRUE(std::isfinite(v)) << name;
-      EXPECT_GE(v, kFurParamBounds[i].lower) << name;
-      EXPECT_LE(v, kFurParamBounds[i].upper) << name;
-    }
-    for (const auto& entry : fs::directory_iterator(folder)) {
-      EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
-    }
-    return result;
-  }
+  json ExpectInterruptedResult(const fs::path& folder) { return testing::ExpectInterruptedResult(folder); }
 };
 
 TEST_F(Interrupt, RenderKeepsFinishedViewsAndLeavesNoPartialFile) {

@@ -137,11 +137,7 @@ void ExpectChromiumLoads(const fs::path& page, const std::string& heading, int e
   EXPECT_EQ(std::atoi(root.c_str() + images + 13), expected_images);
 }
 
-void ExpectNoTemporaryFiles(const fs::path& dir) {
-  for (const auto& e : fs::recursive_directory_iterator(dir)) {
-    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
-  }
-}
+using testing::ExpectNoTemporaryFiles;
 
 void ExpectParamsObject(const json& j, const std::string& what) {
   ASSERT_TRUE(j.is_object()) << what;

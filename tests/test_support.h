@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
@@ -253,6 +254,62 @@ class CliTest : public TempDirTest {
     return Finish(pid);
   }
 
+  // A signal sent at a moment of a run, and what came of it.
+  struct SignalledRun {
+    CommandResult result;
+    bool saw_marker = false;
+    double startup_seconds = 0.0;  // from the start to the first byte on stderr
+    double exit_seconds = 0.0;     // from the signal to the exit
+  };
+
+  // Starts the CLI, waits for `marker` on its stderr and then `delay` seconds,
+  // sends `signal` and waits for the end: at most `limit` seconds, after which
+  // the process is killed (status -1).
+  SignalledRun SignalAt(const std::vector<std::string>& args, const std::string& marker, double delay, int signal,
+                        const std::vector<std::string>& env = {}, double limit = 60.0) {
+    using Clock = std::chrono::steady_clock;
+    const auto seconds_since = [](Clock::time_point t) {
+      return std::chrono::duration<double>(Clock::now() - t).count();
+    };
+    SignalledRun run;
+    const auto start = Clock::now();
+    const pid_t pid = Start(args, env);
+    if (pid <= 0) return run;
+    int raw = 0;
+    bool ended = false;
+    // The start-up: the machine's speed at the moment, for the bound on the exit.
+    std::error_code ec;
+    while (!ended && std::filesystem::file_size(dir_ / "stderr", ec) == 0 && seconds_since(start) < limit) {
+      ended = ::waitpid(pid, &raw, WNOHANG) == pid;
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    run.startup_seconds = seconds_since(start);
+    while (!ended && seconds_since(start) < limit) {
+      if (ReadText(dir_ / "stderr").find(marker) != std::string::npos) {
+        run.saw_marker = true;
+        break;
+      }
+      ended = ::waitpid(pid, &raw, WNOHANG) == pid;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    if (run.saw_marker) std::this_thread::sleep_for(std::chrono::duration<double>(delay));
+    const auto signalled = Clock::now();
+    if (!ended) ::kill(pid, signal);
+    while (!ended && seconds_since(signalled) < limit) {
+      ended = ::waitpid(pid, &raw, WNOHANG) == pid;
+      if (!ended) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    run.exit_seconds = seconds_since(signalled);
+    if (!ended) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &raw, 0);
+    }
+    run.result.status = ended && WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+    run.result.out = ReadText(dir_ / "stdout");
+    run.result.err = ReadText(dir_ / "stderr");
+    return run;
+  }
+
   // Waits for the started process to end; its exit status (-1 if killed).
   CommandResult Finish(pid_t pid) {
     int raw = 0;
@@ -263,6 +320,30 @@ class CliTest : public TempDirTest {
     return r;
   }
 };
+
+// No hidden temporary file (render/atomic_file.h) anywhere under `dir`.
+inline void ExpectNoTemporaryFiles(const std::filesystem::path& dir) {
+  std::error_code ec;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir, ec)) {
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+  }
+}
+
+// The estimate's result.json after an interruption: "interrupted": true,
+// finite parameters inside their bounds, and no temporary file beside it.
+inline nlohmann::json ExpectInterruptedResult(const std::filesystem::path& folder) {
+  const nlohmann::json result = nlohmann::json::parse(ReadText(folder / "result.json"));
+  EXPECT_TRUE(result["interrupted"].get<bool>());
+  for (int i = 0; i < kNumFurParams; ++i) {
+    const std::string name(kFurParamNames[i]);
+    const double v = result["params"][name].get<double>();
+    EXPECT_TRUE(std::isfinite(v)) << name;
+    EXPECT_GE(v, kFurParamBounds[i].lower) << name;
+    EXPECT_LE(v, kFurParamBounds[i].upper) << name;
+  }
+  ExpectNoTemporaryFiles(folder);
+  return result;
+}
 
 // A CLI test on TinyScene(): in/tiny.json, in/truth.json (the seed truth) and
 // an empty out/.

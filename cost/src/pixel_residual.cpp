@@ -42,13 +42,14 @@ std::string NonFiniteLog::Summary(const std::vector<std::string>& view_names) co
 
 PixelResidual::PixelResidual(std::shared_ptr<const PathRecord> record, double target,
                              double scale, const BcsdfConfig& config, const PixelRef& pixel,
-                             NonFiniteLog* log)
+                             NonFiniteLog* log, CancelCheck cancelled)
     : record_(std::move(record)),
       target_(target),
       scale_(scale),
       config_(config),
       pixel_(pixel),
-      log_(log) {
+      log_(log),
+      cancelled_(std::move(cancelled)) {
   CHECK(record_ != nullptr);
   CHECK(std::isfinite(target_));
   CHECK(std::isfinite(scale_) && scale_ >= 0.0);
@@ -60,6 +61,7 @@ double PixelResidual::Luminance(const FurParams<double>& p) const {
 
 bool PixelResidual::Evaluate(double const* const* parameters, double* residuals,
                              double** jacobians) const {
+  if (IsCancelled(cancelled_)) return false;
   const double* x = parameters[0];
   if (jacobians == nullptr || jacobians[0] == nullptr) {
     const double value = Luminance(FurParams<double>::FromArray(x));
@@ -86,8 +88,8 @@ bool PixelResidual::Evaluate(double const* const* parameters, double* residuals,
 
 ExposedPixelResidual::ExposedPixelResidual(std::shared_ptr<const PathRecord> record, double target, double offset,
                                            double scale, const BcsdfConfig& config, const PixelRef& pixel,
-                                           NonFiniteLog* log)
-    : luminance_(std::move(record), 0.0, 1.0, config, pixel, log),
+                                           NonFiniteLog* log, CancelCheck cancelled)
+    : luminance_(std::move(record), 0.0, 1.0, config, pixel, log, std::move(cancelled)),
       target_(target),
       offset_(offset),
       scale_(scale),

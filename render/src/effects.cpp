@@ -158,7 +158,7 @@ FurParams<double> PilotParams(const KnownParams& known) {
 
 void RunPilot(const FiberScene& fibers, const SceneDescription& scene,
               const MedullaProfiles* medulla, const KnownParams& known, int threads,
-              ActiveEffects* e) {
+              ActiveEffects* e, const CancelCheck& cancelled) {
   const FurParams<double> p = PilotParams(known);
   const auto start = std::chrono::steady_clock::now();
   RenderSettings settings = e->Settings();
@@ -177,7 +177,10 @@ void RunPilot(const FiberScene& fibers, const SceneDescription& scene,
     options.spp = std::max(1, kPilotPathsPerView / pixels);
     options.seed = 0x9170 + v;
     options.threads = threads;
-    energy.Add(RenderViewImage(tracer, p, e->Config(medulla), options).energy);
+    options.cancelled = cancelled;
+    const ImageRenderResult pilot = RenderViewImage(tracer, p, e->Config(medulla), options);
+    if (pilot.cancelled) throw Interruption("pilot render interrupted");
+    energy.Add(pilot.energy);
   }
   e->pilot = energy;
   const auto pending = [&](const std::string& name) { return !e->reasons.count(name); };

@@ -146,19 +146,29 @@ void SimulateCMNode(const MedullaSettings& st, const NodeTask& task, double* den
 }
 
 // Runs fn(task) for every task on num_threads threads, most expensive first.
+// Polls `cancelled` before each task (a node takes milliseconds); throws
+// Interruption once it returned true, after the running tasks ended.
 template <typename Fn>
-void RunParallel(std::vector<NodeTask>* tasks, int num_threads, Fn fn) {
+void RunParallel(std::vector<NodeTask>* tasks, int num_threads, const CancelCheck& cancelled, Fn fn) {
   std::stable_sort(tasks->begin(), tasks->end(), [](const NodeTask& a, const NodeTask& b) {
     return a.cost * a.walks > b.cost * b.walks;
   });
   std::atomic<size_t> next{0};
+  std::atomic<bool> stopped{false};
   auto worker = [&]() {
-    for (size_t k = next++; k < tasks->size(); k = next++) fn((*tasks)[k]);
+    for (size_t k = next++; k < tasks->size() && !stopped; k = next++) {
+      if (IsCancelled(cancelled)) {
+        stopped = true;
+        break;
+      }
+      fn((*tasks)[k]);
+    }
   };
   std::vector<std::thread> threads;
   for (int t = 1; t < num_threads; ++t) threads.emplace_back(worker);
   worker();
   for (std::thread& t : threads) t.join();
+  if (stopped) throw Interruption("medulla profiles interrupted");
 }
 
 // ---------------------------------------------------------------------------
@@ -498,8 +508,9 @@ double MedullaProfiles::SamplePhi(double s, double psi, double g, double u1, dou
 // Build.
 
 MedullaProfiles MedullaProfiles::Build(const MedullaSettings& settings,
-                                       const MedullaRange& range) {
+                                       const MedullaRange& range, const CancelCheck& cancelled) {
   CheckInputs(settings, range);
+  LOG(INFO) << "Building medulla profiles";
   const auto start = std::chrono::steady_clock::now();
   MedullaProfiles p;
   p.settings_ = settings;
@@ -546,7 +557,7 @@ MedullaProfiles MedullaProfiles::Build(const MedullaSettings& settings,
   const int threads = st.num_threads > 0
                           ? st.num_threads
                           : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-  RunParallel(&tasks, threads, [&](const NodeTask& t) {
+  RunParallel(&tasks, threads, cancelled, [&](const NodeTask& t) {
     if (t.table == static_cast<int>(kTableCN)) {
       SimulateCNNode(st, t, cn_half.data() + static_cast<size_t>(t.index) * st.n_phi,
                      lbar_half.data() + t.index);
@@ -749,13 +760,14 @@ std::unique_ptr<MedullaProfiles> MedullaProfiles::Load(const std::string& path,
 }
 
 std::shared_ptr<const MedullaProfiles> MedullaProfiles::LoadOrBuild(
-    const MedullaSettings& settings, const MedullaRange& range, std::string cache_dir) {
+    const MedullaSettings& settings, const MedullaRange& range, std::string cache_dir,
+    const CancelCheck& cancelled) {
   CheckInputs(settings, range);
   if (cache_dir.empty()) cache_dir = DefaultCacheDir();
   if (cache_dir.empty()) {
     LOG(WARNING) << "No cache directory (set HAIRCERES_CACHE_DIR): building medulla profiles "
                     "without caching";
-    return std::make_shared<const MedullaProfiles>(Build(settings, range));
+    return std::make_shared<const MedullaProfiles>(Build(settings, range, cancelled));
   }
   const std::string path = CachePath(settings, range, cache_dir);
   std::error_code ec;
@@ -768,7 +780,7 @@ std::shared_ptr<const MedullaProfiles> MedullaProfiles::LoadOrBuild(
     }
     LOG(WARNING) << "Rebuilding the medulla profile cache " << path << ": " << error;
   }
-  auto built = std::make_shared<const MedullaProfiles>(Build(settings, range));
+  auto built = std::make_shared<const MedullaProfiles>(Build(settings, range, cancelled));
   if (built->Save(path)) LOG(INFO) << "Cached medulla profiles in " << path;
   return built;
 }

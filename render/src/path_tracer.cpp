@@ -88,15 +88,18 @@ PathTracer::PathTracer(const FiberScene& fibers, const View& view, int view_inde
   CHECK_GE(settings_.max_depth, 1);
 }
 
-void PathTracer::TracePixel(int x, int y, const FurParams<double>& p, int spp, uint64_t seed,
-                            PathRecord* record, RenderCounters* counters) const {
+bool PathTracer::TracePixel(int x, int y, const FurParams<double>& p, int spp, uint64_t seed,
+                            PathRecord* record, RenderCounters* counters,
+                            const CancelCheck& cancelled) const {
   CHECK_GE(spp, 1);
   for (int k = 0; k < spp; ++k) {
+    if (k % kCancelGrain == kCancelGrain - 1 && IsCancelled(cancelled)) return false;
     Rng rng(HashSeed(seed, {uint64_t(view_index_), uint64_t(y), uint64_t(x), uint64_t(k)}));
     const double px = x + rng.Uniform();
     const double py = y + rng.Uniform();
     TracePath(p, rng, px, py, record, counters);
   }
+  return true;
 }
 
 void PathTracer::TracePath(const FurParams<double>& p, Rng& rng, double px, double py,

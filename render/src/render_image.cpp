@@ -60,7 +60,10 @@ ImageRenderResult RenderViewImage(const PathTracer& tracer, const FurParams<doub
           return;
         }
         record.Clear();
-        tracer.TracePixel(x, y, p, options.spp, options.seed, &record, &c);
+        if (!tracer.TracePixel(x, y, p, options.spp, options.seed, &record, &c, options.cancelled)) {
+          cancelled = true;
+          return;
+        }
         const size_t pixel = size_t(y) * width + x;
         if (options.derivatives) {
           const Jet10 v = ReplayPath(record, pj, config, &energy);

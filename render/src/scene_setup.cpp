@@ -13,7 +13,8 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 }  // namespace
 
 SceneSetup SetUpScene(const std::string& scene_path, int threads,
-                      const MedullaRange& medulla_range, const KnownParams& known) {
+                      const MedullaRange& medulla_range, const KnownParams& known,
+                      const CancelCheck& cancelled) {
   SceneSetup s;
   s.threads = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
   auto t = std::chrono::steady_clock::now();
@@ -28,12 +29,12 @@ SceneSetup SetUpScene(const std::string& scene_path, int threads,
   s.effects = ResolveStaticEffects(s.scene, known);
   if (s.effects.medulla) {
     t = std::chrono::steady_clock::now();
-    s.medulla = MedullaProfiles::LoadOrBuild(MedullaSettings{}, medulla_range);
+    s.medulla = MedullaProfiles::LoadOrBuild(MedullaSettings{}, medulla_range, "", cancelled);
     s.seconds["medulla_profiles"] = Seconds(t);
   }
   if (NeedsPilot(s.effects)) {
     t = std::chrono::steady_clock::now();
-    RunPilot(*s.fibers, s.scene, s.medulla.get(), known, s.threads, &s.effects);
+    RunPilot(*s.fibers, s.scene, s.medulla.get(), known, s.threads, &s.effects, cancelled);
     s.seconds["pilot"] = Seconds(t);
     // The pilot may find that no lobe crosses the medulla.
     if (!s.effects.medulla) s.medulla.reset();

@@ -142,13 +142,14 @@ int RunRenderCommand(const RenderCommandOptions& o) {
   const auto start = std::chrono::steady_clock::now();
   CheckRenderOutputs(o);
   const FurParams<double> p = LoadFurParams(o.params_path);
-  // Every parameter is known: a kappa of 0 switches the medulla off.
-  const SceneSetup setup = SetUpScene(o.scene_path, o.threads, DefaultMedullaRange(), KnownParams::All(p));
-  std::fprintf(stderr, "effects: %s\n", setup.effects.Summary().c_str());
   // Ctrl-C from here on: the views already written stay, the one in progress
-  // is dropped (before, there is nothing to keep and the default action
-  // ends the process).
+  // is dropped; during the set-up (the medulla profiles, the pilot) nothing
+  // is written.
   const InterruptHandler interrupt_handler;
+  // Every parameter is known: a kappa of 0 switches the medulla off.
+  const SceneSetup setup =
+      SetUpScene(o.scene_path, o.threads, DefaultMedullaRange(), KnownParams::All(p), Interrupted);
+  std::fprintf(stderr, "effects: %s\n", setup.effects.Summary().c_str());
   nlohmann::json stats = {{"scene", o.scene_path}, {"spp", o.spp}, {"seed", o.seed}, {"threads", setup.threads},
                           {"seconds", setup.seconds}};
   nlohmann::json views = nlohmann::json::array();

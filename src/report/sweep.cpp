@@ -320,6 +320,8 @@ bool RunPoint(const SweepOptions& o, const Experiment& e, SweepPoint* pt, bool f
   pt->param_error = record.ParamRmsError().value_or(NAN);
   pt->record = std::move(record);
   pt->done = true;
+  std::fprintf(stderr, "sweep: probing %s (%d pixels, 2 x %d paths each)\n", pt->id.c_str(), o.probe.pixels,
+               o.probe.spp);
   try {
     // Fresh paths at the estimate, the same pixels and seeds for every run.
     pt->probe_loss = ProbeLosses(e, {{pt->record->params, pt->record->exposure}}, o.probe).front();

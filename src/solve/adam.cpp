@@ -52,7 +52,8 @@ struct AdamVector {
 
 // The batch's gradient of the mean squared error at x (in Adam's vector);
 // pixels with a non-finite value or derivative are left out with a note.
-// Returns false when the gradient itself is not finite.
+// Returns false when the gradient itself is not finite. Throws Interruption on
+// Ctrl-C.
 bool BatchGradient(const Experiment& e, const std::vector<PixelRef>& pixels, const PathRecords& radiance,
                    const PathRecords& derivative, const AdamVector& a, const Exposures& exposure, int step,
                    std::vector<double>* grad, double* loss, std::vector<std::string>* notes) {
@@ -61,6 +62,7 @@ bool BatchGradient(const Experiment& e, const std::vector<PixelRef>& pixels, con
   for (int i = 0; i < kNumFurParams; ++i) xj[i] = Jet10(x[i], i);
   const double n = double(pixels.size());
   for (size_t j = 0; j < pixels.size(); ++j) {
+    if (Interrupted()) throw Interruption("step interrupted");
     const double s = exposure[pixels[j].view];
     const double value = ReplayPath(*radiance[j], x, e.setup.config);
     const Jet10 d = ReplayPath(*derivative[j], xj, e.setup.config);
@@ -114,11 +116,16 @@ SolveResult SolveAdam(const Experiment& e, const AdamOptions& o, uint64_t seed, 
     const FurParams<double> x = a.Params();
     std::vector<PixelRef> pixels;
     for (const SampledPixel& s : sampler.Draw(o.batch, rng)) pixels.push_back(sampler.pixel(s.index));
-    const PathRecords radiance = TracePixels(e, pixels, x, o.spp, HashSeed(seed, {0x22, uint64_t(step)}));
-    const PathRecords derivative = TracePixels(e, pixels, x, o.deriv_spp, HashSeed(seed, {0x23, uint64_t(step)}));
     std::vector<double> grad(a.z.size(), 0.0);
     double loss = 0.0;
-    const bool finite = BatchGradient(e, pixels, radiance, derivative, a, exposure, step, &grad, &loss, &result.notes);
+    bool finite = false;
+    try {
+      const PathRecords radiance = TracePixels(e, pixels, x, o.spp, HashSeed(seed, {0x22, uint64_t(step)}));
+      const PathRecords derivative = TracePixels(e, pixels, x, o.deriv_spp, HashSeed(seed, {0x23, uint64_t(step)}));
+      finite = BatchGradient(e, pixels, radiance, derivative, a, exposure, step, &grad, &loss, &result.notes);
+    } catch (const Interruption&) {
+      break;  // the step is incomplete: the estimate is that of the finished ones
+    }
     result.history.push_back({clock.Seconds(), loss, x, exposure});
     if (step % 10 == 0) PrintProgress("adam", step, loss, clock.Seconds());
     if (!finite) {

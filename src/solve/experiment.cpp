@@ -1,9 +1,11 @@
 #include "solve/experiment.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 
 #include <glog/logging.h>
@@ -246,7 +248,7 @@ Experiment SetUpExperiment(const ExperimentOptions& o) {
   e.init = !o.init_path.empty() ? LoadFurParams(o.init_path) : SeedInitial();
   e.fixed = ParseFixedParameters(o.fix);
   // The medulla profiles cover the range the bounds and the fixed parameters can reach.
-  e.setup = SetUpScene(scene_path, o.threads, ReachableMedullaRange(e.init, e.fixed), KnownAtStart(e));
+  e.setup = SetUpScene(scene_path, o.threads, ReachableMedullaRange(e.init, e.fixed), KnownAtStart(e), Interrupted);
   e.setup.config.defensive_fraction = o.defensive_fraction;
   FreezeUnshown(&e);
   for (size_t v = 0; v < e.setup.scene.views.size(); ++v) {
@@ -262,19 +264,35 @@ Experiment SetUpExperiment(const ExperimentOptions& o) {
   return e;
 }
 
+void ParallelForInterruptible(const Experiment& e, size_t n, const std::function<bool(size_t)>& body,
+                              const char* what) {
+  std::atomic<bool> stopped{false};
+  tbb::task_arena arena(e.setup.threads);
+  arena.execute([&] {
+    tbb::parallel_for(size_t(0), n, [&](size_t k) {
+      // Once interrupted, the remaining items are skipped.
+      if (stopped.load(std::memory_order_relaxed)) return;
+      if (Interrupted() || !body(k)) stopped = true;
+    });
+  });
+  if (stopped) throw Interruption(what);
+}
+
 PathRecords TracePixels(const Experiment& e, const std::vector<PixelRef>& pixels, const FurParams<double>& p,
                         int spp, uint64_t seed) {
   PathRecords records(pixels.size());
-  tbb::task_arena arena(e.setup.threads);
-  arena.execute([&] {
-    tbb::parallel_for(size_t(0), pixels.size(), [&](size_t k) {
-      auto record = std::make_shared<PathRecord>();
-      RenderCounters counters;
-      const PixelRef& px = pixels[k];
-      e.tracers[px.view]->TracePixel(px.x, px.y, p, spp, HashSeed(seed, {k}), record.get(), &counters);
-      records[k] = std::move(record);
-    });
-  });
+  const CancelCheck cancelled = Interrupted;
+  ParallelForInterruptible(e, pixels.size(), [&](size_t k) {
+    auto record = std::make_shared<PathRecord>();
+    RenderCounters counters;
+    const PixelRef& px = pixels[k];
+    if (!e.tracers[px.view]->TracePixel(px.x, px.y, p, spp, HashSeed(seed, {k}), record.get(), &counters,
+                                        cancelled)) {
+      return false;
+    }
+    records[k] = std::move(record);
+    return true;
+  }, "trace interrupted");
   return records;
 }
 

@@ -3,6 +3,7 @@
 // covers, the start, the truth (if known) and the parameters held fixed.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -52,11 +53,20 @@ std::string DefaultScenePath();
 // Loads the scene, resolves its effects at the start, loads or renders the
 // targets and finds the covered pixels. Throws InputError (and the scene,
 // groom, parameter and image errors) naming the file; Interruption on Ctrl-C
-// during a target render.
+// during the medulla profiles' build, the pilot or a target render.
 Experiment SetUpExperiment(const ExperimentOptions& options);
+
+// body(k) for every k in [0, n), in parallel on the experiment's threads.
+// Polls Interrupted() before each k; once it is set, or once body returns
+// false, the remaining items are skipped and it throws Interruption(what).
+void ParallelForInterruptible(const Experiment& e, size_t n, const std::function<bool(size_t)>& body,
+                              const char* what);
 
 // Traces `spp` paths of each pixel at p, in parallel; deterministic for a
 // seed, each draw with its own stream (a pixel drawn twice is traced twice).
+// Polls Interrupted() per pixel and every PathTracer::kCancelGrain paths;
+// once interrupted it skips the rest and throws Interruption (the records
+// would be incomplete).
 using PathRecords = std::vector<std::shared_ptr<const PathRecord>>;
 PathRecords TracePixels(const Experiment& e, const std::vector<PixelRef>& pixels,
                         const FurParams<double>& p, int spp, uint64_t seed);

@@ -3,7 +3,7 @@
 // has, and exits 130); a second ends the process at once.
 #pragma once
 
-#include <stdexcept>
+#include "render/cancel.h"  // Interruption
 
 namespace hairceres {
 
@@ -22,14 +22,10 @@ class InterruptHandler {
   void (*previous_term_)(int);
 };
 
-// True once a stop was requested. Safe from any thread.
+// True once a stop was requested. Safe from any thread; cheap enough to poll
+// every few dozen paths. Long phases poll it (render/cancel.h) and throw
+// Interruption where what they did is incomplete; a caller that has something
+// to keep (the solvers' best estimate so far) catches it.
 bool Interrupted();
-
-// Thrown where an interrupted command has nothing worth keeping (e.g. the
-// estimate's target render); main() reports it and exits 130.
-class Interruption : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 }  // namespace hairceres

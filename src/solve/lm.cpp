@@ -115,14 +115,17 @@ double AddSubsetResiduals(const Experiment& e, const Subset& s, const Exposures&
       continue;
     }
     loss += term;
-    // r(x) = t - s (I_V(x_k) + I_A(x) - I_A(x_k)).
+    // r(x) = t - s (I_V(x_k) + I_A(x) - I_A(x_k)). Once interrupted, every
+    // evaluation fails: Ceres rejects the step and the callback aborts.
     if (double* log_exposure = blocks->Block(e, px.view)) {
       problem->AddResidualBlock(new ExposedPixelResidual(s.variation_paths[j], t, value - variation_at_x,
-                                                         std::sqrt(weight), e.setup.config, px, non_finite),
+                                                         std::sqrt(weight), e.setup.config, px, non_finite,
+                                                         Interrupted),
                                 nullptr, y, log_exposure);
     } else {
       problem->AddResidualBlock(new PixelResidual(s.variation_paths[j], t / scale + variation_at_x - value,
-                                                  std::sqrt(weight) * scale, e.setup.config, px, non_finite),
+                                                  std::sqrt(weight) * scale, e.setup.config, px, non_finite,
+                                                  Interrupted),
                                 nullptr, y);
     }
   }
@@ -149,6 +152,7 @@ Subset DrawAndTrace(const Experiment& e, const LmOptions& o, const PixelSampler&
   s.value_paths = TracePixels(e, s.pixels, x, o.spp, HashSeed(seed, {0x12, uint64_t(k)}));
   s.variation_paths = TracePixels(e, s.pixels, x, o.deriv_spp, HashSeed(seed, {0x13, uint64_t(k)}));
   for (size_t j = 0; j < s.pixels.size(); ++j) {
+    if (Interrupted()) throw Interruption("subset interrupted");
     s.value.push_back(ReplayPath(*s.value_paths[j], x, e.setup.config));
     s.variation_at_x.push_back(ReplayPath(*s.variation_paths[j], x, e.setup.config));
   }
@@ -181,7 +185,11 @@ LmOuterStep LmOuterIteration(const Experiment& e, const LmOptions& o, const Pixe
   StopOnInterrupt stop;
   options.callbacks.push_back(&stop);
   ceres::Solver::Summary summary;
+  VLOG(1) << iteration << "traced in " << out.trace_seconds << " s; solving " << problem.NumResidualBlocks()
+          << " residual blocks";
   if (problem.NumResidualBlocks() > 0) ceres::Solve(options, &problem, &summary);
+  // Interrupted, the residuals fail and the callback aborts: no step.
+  if (Interrupted()) throw Interruption("outer iteration interrupted");
   out.solve_seconds = summary.total_time_in_seconds;
   // Ceres rejects every trial step with a non-finite residual or Jacobian.
   if (non_finite.count() > 0) {
@@ -256,7 +264,12 @@ SolveResult SolveLm(const Experiment& e, const LmOptions& o, uint64_t seed, doub
   for (int k = 0; k < o.max_outer; ++k) {
     if (Interrupted()) break;
     if (time_budget > 0.0 && clock.Seconds() > time_budget) break;
-    const LmOuterStep step = LmOuterIteration(e, o, sampler, rng, seed, k, x, exposure, &result.notes);
+    LmOuterStep step;
+    try {
+      step = LmOuterIteration(e, o, sampler, rng, seed, k, x, exposure, &result.notes);
+    } catch (const Interruption&) {
+      break;  // the iteration is incomplete: the estimate is that of the finished ones
+    }
     result.history.push_back({clock.Seconds(), step.loss, x, exposure});
     PrintProgress("lm", k, step.loss, clock.Seconds());
     if (!step.finite) continue;

@@ -32,7 +32,9 @@ SolveResult SolveLm(const Experiment& e, const LmOptions& options, uint64_t seed
 // One outer iteration k from x (and the views' exposures): draws the subset
 // from `sampler` with `rng`, traces, solves. `step` is x when no step was
 // taken. The first iteration (k = 0) starts each fitted exposure from the
-// least-squares scale of the subset's renders onto the target.
+// least-squares scale of the subset's renders onto the target. Throws
+// Interruption on Ctrl-C (polled in the traces, per pixel and inside Ceres'
+// evaluations, the exposure blocks' too).
 struct LmOuterStep {
   FurParams<double> step;
   Exposures exposure;            // per view, after the step

@@ -3,9 +3,6 @@
 #include <cmath>
 #include <limits>
 
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
-
 #include "cost/image_metric.h"
 #include "cost/pixel_sampling.h"
 #include "render/rng.h"
@@ -38,20 +35,18 @@ std::vector<double> ProbeLosses(const Experiment& e, const std::vector<Solution>
   }
   const double covered_fraction = double(e.pool.size()) / double(e.NumPixels());
   std::vector<double> losses, first(pixels.size()), second(pixels.size());
-  tbb::task_arena arena(e.setup.threads);
   for (const Solution& point : points) {
     if (Interrupted()) throw Interruption("probe interrupted");
     const FurParams<double>& p = point.params;
     const Exposures exposure = point.exposure.empty() ? e.StartExposures() : point.exposure;
     const PathRecords a = TracePixels(e, pixels, p, probe.spp, HashSeed(probe.seed, {0x42}));
     const PathRecords b = TracePixels(e, pixels, p, probe.spp, HashSeed(probe.seed, {0x43}));
-    arena.execute([&] {
-      tbb::parallel_for(size_t(0), pixels.size(), [&](size_t j) {
-        const double s = exposure[pixels[j].view];
-        first[j] = s * ReplayPath(*a[j], p, e.setup.config);
-        second[j] = s * ReplayPath(*b[j], p, e.setup.config);
-      });
-    });
+    ParallelForInterruptible(e, pixels.size(), [&](size_t j) {
+      const double s = exposure[pixels[j].view];
+      first[j] = s * ReplayPath(*a[j], p, e.setup.config);
+      second[j] = s * ReplayPath(*b[j], p, e.setup.config);
+      return true;
+    }, "probe interrupted");
     losses.push_back(ProbeLoss(targets, first, second, covered_fraction));
   }
   return losses;

@@ -5,14 +5,14 @@
 
 #include <ceres/ceres.h>
 #include <ceres/covariance.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
+#include <glog/logging.h>
 
 #include "cost/fur_problem.h"
 #include "cost/image_metric.h"
 #include "cost/jacobian_noise.h"
 #include "cost/parameter_block.h"
 #include "cost/pixel_residual.h"
+#include "solve/interrupt.h"
 #include "solve/solve_result.h"
 
 namespace hairceres {
@@ -67,15 +67,13 @@ PixelInformation Information(const Experiment& e, const std::vector<PixelRef>& p
   FurParams<Jet10> pj;
   for (int i = 0; i < kNumFurParams; ++i) pj[i] = Jet10(p[i], i);
   const BcsdfParams<Jet10> prepared = PrepareBcsdfParams(pj, e.setup.config);
-  tbb::task_arena arena(e.setup.threads);
-  arena.execute([&] {
-    tbb::parallel_for(size_t(0), pixels.size(), [&](size_t j) {
-      std::vector<Jet10> path_values;
-      ReplayPath(*records[j], prepared, nullptr, &path_values);
-      const double s = exposure[pixels[j].view];  // J = s dI/dx
-      per_pixel[j].AddPixel(path_values, s * s * RelativeWeight(pixels[j].level) / double(pixels.size()));
-    });
-  });
+  ParallelForInterruptible(e, pixels.size(), [&](size_t j) {
+    std::vector<Jet10> path_values;
+    ReplayPath(*records[j], prepared, nullptr, &path_values);
+    const double s = exposure[pixels[j].view];  // J = s dI/dx
+    per_pixel[j].AddPixel(path_values, s * s * RelativeWeight(pixels[j].level) / double(pixels.size()));
+    return true;
+  }, "uncertainty interrupted");
   PixelInformation information;
   for (const PixelInformation& one : per_pixel) information.Add(one);
   return information;
@@ -92,6 +90,7 @@ Uncertainty EstimateUncertainty(const Experiment& e, const FurParams<double>& p,
   const int count = std::min<int>(2048, int(e.pool.size()) * 4);
   std::vector<PixelRef> pixels;
   for (const SampledPixel& s : sampler.Draw(count, rng)) pixels.push_back(sampler.pixel(s.index));
+  VLOG(1) << "uncertainty: tracing " << pixels.size() << " pixels, " << deriv_spp << " paths each";
   const PathRecords records = TracePixels(e, pixels, p, deriv_spp, HashSeed(seed, {0x32}));
   FurParams<double> y = p;
   std::vector<double> log_exposure;  // one block per fitted group, sized once
@@ -107,19 +106,23 @@ Uncertainty EstimateUncertainty(const Experiment& e, const FurParams<double>& p,
     const double scale = std::sqrt(RelativeWeight(px.level) / double(pixels.size()));
     const int b = block_of_group[e.view_group[px.view]];
     if (b >= 0) {
-      problem.AddResidualBlock(
-          new ExposedPixelResidual(records[j], px.target, 0.0, scale, e.setup.config, px, &non_finite), nullptr,
-          y.v.data(), &log_exposure[b]);
+      problem.AddResidualBlock(new ExposedPixelResidual(records[j], px.target, 0.0, scale, e.setup.config, px,
+                                                        &non_finite, Interrupted),
+                               nullptr, y.v.data(), &log_exposure[b]);
     } else {
       const double s = exposure[px.view];
-      problem.AddResidualBlock(new PixelResidual(records[j], px.target / s, scale * s, e.setup.config, px, &non_finite),
+      problem.AddResidualBlock(new PixelResidual(records[j], px.target / s, scale * s, e.setup.config, px,
+                                                 &non_finite, Interrupted),
                                nullptr, y.v.data());
     }
   }
   ConfigureFurParameterBlock(&problem, y.v.data(), e.fixed);
   const std::vector<int> free = FreeParameters(e.fixed);
   if (free.empty() && log_exposure.empty()) return u;
+  VLOG(1) << "uncertainty: covariance of " << pixels.size() << " pixels";
   const auto c = ScaledCovariance(&problem, y.v.data(), &log_exposure, free.size(), e.setup.threads);
+  // Interrupted, the residuals fail and so does the covariance.
+  if (Interrupted()) throw Interruption("uncertainty interrupted");
   if (!c) {
     // A non-finite pixel makes the covariance fail: say which one.
     if (non_finite.count() > 0) AddNote(notes, "uncertainty not computed: " + non_finite.Summary(e.ViewNames()));

@@ -25,7 +25,7 @@ struct Uncertainty {
 // `deriv_spp` paths per pixel on up to 2048 pixels, at p and the views'
 // exposures; fitted exposures are estimated jointly, so that the trade-off of
 // a scale against the absorptions widens both. Notes say why nothing was
-// computed (a non-finite pixel).
+// computed (a non-finite pixel). Throws Interruption on Ctrl-C.
 Uncertainty EstimateUncertainty(const Experiment& e, const FurParams<double>& p, const Exposures& exposure,
                                 int deriv_spp, uint64_t seed, std::vector<std::string>* notes);
 

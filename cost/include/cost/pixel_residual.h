@@ -12,6 +12,7 @@
 #include <ceres/sized_cost_function.h>
 
 #include "cost/pixel_sampling.h"
+#include "render/cancel.h"
 #include "render/path_record.h"
 
 namespace hairceres {
@@ -49,9 +50,11 @@ class PixelResidual final : public ceres::SizedCostFunction<1, kNumFurParams> {
   // the objective (the metric's 1 / (target^2 + 0.01) times the sampling
   // weight that keeps a subset's sum unbiased).
   // A failing evaluation is recorded in `log` (if given) under `pixel`.
+  // Once `cancelled` returns true every evaluation fails (unlogged): Ceres
+  // skips the remaining blocks and rejects the step, and its caller stops.
   PixelResidual(std::shared_ptr<const PathRecord> record, double target, double scale,
                 const BcsdfConfig& config, const PixelRef& pixel = {},
-                NonFiniteLog* log = nullptr);
+                NonFiniteLog* log = nullptr, CancelCheck cancelled = CancelCheck());
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
@@ -66,6 +69,7 @@ class PixelResidual final : public ceres::SizedCostFunction<1, kNumFurParams> {
   BcsdfConfig config_;
   PixelRef pixel_;
   NonFiniteLog* log_;
+  CancelCheck cancelled_;
 };
 
 // A pixel whose render is scaled by a fitted exposure s = exp(log_s), the
@@ -74,10 +78,12 @@ class PixelResidual final : public ceres::SizedCostFunction<1, kNumFurParams> {
 // with I(x) and its Jacobian from PixelResidual's replay (no maths twice) and
 // d r / d log_s = -scale * s * (I(x) + offset): the pixel value itself, no
 // extra paths. `offset` carries LM's decorrelation (I_V(x_k) - I_A(x_k)).
+// `cancelled` as PixelResidual's: once it returns true every evaluation fails.
 class ExposedPixelResidual final : public ceres::SizedCostFunction<1, kNumFurParams, 1> {
  public:
   ExposedPixelResidual(std::shared_ptr<const PathRecord> record, double target, double offset, double scale,
-                       const BcsdfConfig& config, const PixelRef& pixel = {}, NonFiniteLog* log = nullptr);
+                       const BcsdfConfig& config, const PixelRef& pixel = {}, NonFiniteLog* log = nullptr,
+                       CancelCheck cancelled = CancelCheck());
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 

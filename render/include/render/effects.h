@@ -92,10 +92,11 @@ FurParams<double> PilotParams(const KnownParams& known);
 // Renders each view at reduced size at PilotParams(known) with `effects`
 // (which ResolveStaticEffects gave) and decides what is left; `medulla` is
 // null when the medulla is off. A lobe whose parameters are not all known
-// stays on: its share changes with them.
+// stays on: its share changes with them. Throws Interruption once
+// `cancelled` returns true.
 void RunPilot(const FiberScene& fibers, const SceneDescription& scene,
               const MedullaProfiles* medulla, const KnownParams& known, int threads,
-              ActiveEffects* effects);
+              ActiveEffects* effects, const CancelCheck& cancelled = CancelCheck());
 
 // The parameters that the image of these effects depends on: those of no
 // enabled lobe (and, without the medulla, kappa, sigma_m_s, sigma_m_a and g)

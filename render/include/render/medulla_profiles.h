@@ -87,6 +87,7 @@
 
 #include "ceres/jet.h"
 #include "glog/logging.h"
+#include "render/cancel.h"
 #include "render/cubic_bspline.h"
 
 namespace hairceres {
@@ -154,14 +155,19 @@ class MedullaPhiDistribution {
 class MedullaProfiles {
  public:
   // Simulates and fits all tables (multi-threaded; deterministic for given
-  // settings, whatever the thread count). Logs its time.
-  static MedullaProfiles Build(const MedullaSettings& settings, const MedullaRange& range);
+  // settings, whatever the thread count). Logs its start and time. Polls
+  // `cancelled` before each table node and throws Interruption once it
+  // returns true.
+  static MedullaProfiles Build(const MedullaSettings& settings, const MedullaRange& range,
+                               const CancelCheck& cancelled = CancelCheck());
   // Loads the tables from the cache, or builds and caches them. A missing,
   // corrupt or mismatching file is rebuilt (a glog warning for the last two).
   // cache_dir "" means DefaultCacheDir(); if that is "" too, nothing is cached.
+  // A cancelled build (Interruption) caches nothing.
   static std::shared_ptr<const MedullaProfiles> LoadOrBuild(const MedullaSettings& settings,
                                                             const MedullaRange& range,
-                                                            std::string cache_dir = "");
+                                                            std::string cache_dir = "",
+                                                            const CancelCheck& cancelled = CancelCheck());
   // $HAIRCERES_CACHE_DIR, else $XDG_CACHE_HOME/hairceres, else
   // $HOME/.cache/hairceres, else "".
   static std::string DefaultCacheDir();

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "render/bcsdf.h"
+#include "render/cancel.h"
 #include "render/fiber_scene.h"
 #include "render/lights.h"
 #include "render/path_record.h"
@@ -79,9 +80,17 @@ class PathTracer {
 
   // Traces `spp` paths through pixel (x, y) at parameters p and appends them to
   // *record. Sample k of the pixel uses the stream HashSeed(seed, {view, y, x, k}),
-  // so the result does not depend on threads or order.
-  void TracePixel(int x, int y, const FurParams<double>& p, int spp, uint64_t seed,
-                  PathRecord* record, RenderCounters* counters) const;
+  // so the result does not depend on threads or order. `cancelled` is polled
+  // every kCancelGrain paths: once it returns true the pixel is left
+  // incomplete (fewer than spp paths recorded) and false is returned.
+  bool TracePixel(int x, int y, const FurParams<double>& p, int spp, uint64_t seed,
+                  PathRecord* record, RenderCounters* counters,
+                  const CancelCheck& cancelled = CancelCheck()) const;
+
+  // Paths between two polls of TracePixel's `cancelled`: under a millisecond
+  // of tracing on the default scene, and no measurable cost
+  // (docs/experiments/2026-12-17-interrupt-latency.md).
+  static constexpr int kCancelGrain = 64;
 
   const View& view() const { return view_; }
 

@@ -19,9 +19,10 @@ struct ImageRenderOptions {
   bool derivatives = false;  // also the ten partial-derivative images
   // Called now and then with the fraction done (from one thread at a time).
   std::function<void(double)> progress;
-  // Polled before each pixel, from any thread: once it returns true the
-  // remaining pixels are skipped and the result is marked cancelled.
-  std::function<bool()> cancelled;
+  // Polled before each pixel and every PathTracer::kCancelGrain paths inside
+  // one, from any thread: once it returns true the remaining pixels are
+  // skipped and the result is marked cancelled.
+  CancelCheck cancelled;
 };
 
 struct ImageRenderResult {

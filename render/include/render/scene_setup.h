@@ -31,9 +31,11 @@ struct SceneSetup {
 // The effects are resolved from the scene and `known` (a pilot render at
 // known.values decides what is left "auto"; render/effects.h). The medulla
 // profiles, built only with the medulla, cover `medulla_range`
-// (DefaultMedullaRange(): all the parameter bounds can reach).
+// (DefaultMedullaRange(): all the parameter bounds can reach). The medulla
+// profiles' build and the pilot poll `cancelled` and throw Interruption.
 SceneSetup SetUpScene(const std::string& scene_path, int threads,
                       const MedullaRange& medulla_range = DefaultMedullaRange(),
-                      const KnownParams& known = KnownParams{});
+                      const KnownParams& known = KnownParams{},
+                      const CancelCheck& cancelled = CancelCheck());
 
 }  // namespace hairceres
