@@ -91,6 +91,7 @@ set(E2E_SUITES
   ReportInterrupt.*   # Ctrl-C during compare and sweep, 5-13 s
   Interrupt.*         # Ctrl-C during render and estimates, 2-7 s
   InterruptPhases.*   # Ctrl-C and SIGTERM at moments of every phase, TIME s
+  MemoryCli.*         # refusals, the cap and the estimate against measured peaks, TIME s
   ProbeCommand.*      # 2-7 s
   BadInput.*          # 4-16 s
   CliTest.*)          # 2-8 s

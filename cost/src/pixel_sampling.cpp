@@ -50,4 +50,11 @@ std::vector<SampledPixel> PixelSampler::Draw(int count, Rng& rng) const {
   return out;
 }
 
+std::vector<SampledPixel> PixelSampler::DrawSubset(int count, Rng& rng) const {
+  if (size_t(count) <= pool_.size()) return Draw(count, rng);
+  std::vector<SampledPixel> every(pool_.size());
+  for (size_t i = 0; i < every.size(); ++i) every[i] = {int(i), 1.0};
+  return every;
+}
+
 }  // namespace hairceres

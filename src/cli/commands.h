@@ -56,6 +56,7 @@ struct RenderCommandOptions {
   int threads = 0;
   uint64_t seed = 1;
   double exposure = 1.0;
+  uint64_t memory_limit = 0;  // --memory-limit in bytes; 0: the cgroup's limit or physical memory
 };
 
 void AddRenderCommand(CLI::App& app, RenderCommandOptions* options);

@@ -3,6 +3,7 @@
 #include "commands.h"
 #include "solve/estimate.h"
 #include "solve/interrupt.h"
+#include "solve/memory_budget.h"
 #include "solve/output_files.h"
 
 namespace hairceres {
@@ -14,7 +15,9 @@ int RunEstimateCommand(const EstimateOptions& o) {
   const InterruptHandler interrupt_handler;
   // Fail now, not after the estimate, if the folder is not writable.
   CheckOutputPath((std::filesystem::path(o.out_dir) / "result.json").string());
-  const Experiment e = SetUpExperimentIn(o.experiment, o.out_dir, out_dir_existed);
+  // Settings that cannot fit are refused before the targets are rendered.
+  const Experiment e = SetUpExperimentIn(o.experiment, o.out_dir, out_dir_existed,
+                                         [&](const Experiment& set_up) { CheckEstimateMemory(set_up, o); });
   PrintExperiment(e);
   return Estimate(e, o).interrupted ? kInterruptedExitStatus : 0;
 }

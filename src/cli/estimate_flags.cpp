@@ -7,6 +7,7 @@
 
 #include "commands.h"
 #include "solve/input_error.h"
+#include "solve/memory_budget.h"
 
 namespace hairceres {
 const std::map<std::string, Solver>& SolverNames() {
@@ -32,6 +33,22 @@ void AddExperimentFlags(CLI::App& app, ExperimentOptions* o) {
   app.add_option("--defensive-sampling", o->defensive_fraction,
                  "Fraction of sampled path directions drawn uniformly where the medulla scatters")
       ->check(CLI::Range(0.0, 0.9));
+  AddMemoryLimitFlag(app, &o->memory_limit);
+}
+
+CLI::Option* AddMemoryLimitFlag(CLI::App& app, uint64_t* bytes) {
+  const CLI::Validator size(
+      [](std::string& text) {
+        return ParseMemorySize(text) > 0 ? std::string() : "not a memory size (e.g. 500M, 4G): " + text;
+      },
+      "");
+  return app
+      .add_option_function<std::string>(
+          "--memory-limit", [bytes](const std::string& text) { *bytes = ParseMemorySize(text); },
+          "Memory the command may use, e.g. 4G (K, M, G, T: powers of 1024); default and at most: the cgroup's "
+          "limit or physical memory. Settings estimated to need more are refused before any work")
+      ->check(size)
+      ->type_name("SIZE");
 }
 
 namespace {

@@ -14,8 +14,11 @@
 namespace hairceres {
 
 // The experiment's flags alone: scene, target, start, truth, fix, threads,
-// target paths, defensive share.
+// target paths, defensive share, memory limit.
 void AddExperimentFlags(CLI::App& app, ExperimentOptions* options);
+
+// --memory-limit SIZE (in bytes into *bytes; also part of the experiment's flags).
+CLI::Option* AddMemoryLimitFlag(CLI::App& app, uint64_t* bytes);
 
 // Every flag of an estimate, with the renamed ones (see CheckRenamedFlags).
 void AddEstimateFlags(CLI::App& app, EstimateOptions* options);

@@ -18,6 +18,7 @@
 #include "cost/parameter_block.h"
 #include "solve/input_error.h"
 #include "solve/interrupt.h"
+#include "solve/memory_budget.h"
 #include "solve/output_files.h"
 #include "solve/run_record.h"
 
@@ -84,7 +85,14 @@ int RunProbeCommand(const ProbeCommandOptions& o) {
     for (ProbeCommandPoint& p : Segment(points[0].solution, points[1].solution, o.segment)) points.push_back(p);
   }
   const InterruptHandler interrupt_handler;
-  const Experiment e = SetUpExperiment(o.experiment);
+  // Settings that cannot fit are refused before the targets are rendered.
+  const auto check_memory = [&](const Experiment& e) {
+    const MemoryModel m = ModelOf(e, o.experiment);
+    MemoryEstimate estimate = ExperimentMemory(m, o.experiment);
+    estimate.phases.push_back(ProbeMemory(m, o.probe));
+    CheckMemory(estimate, AvailableMemory(o.experiment.memory_limit));
+  };
+  const Experiment e = SetUpExperiment(o.experiment, check_memory);
   std::vector<Solution> solutions;
   for (const ProbeCommandPoint& p : points) {
     if (!p.solution.exposure.empty() && p.solution.exposure.size() != e.setup.scene.views.size()) {

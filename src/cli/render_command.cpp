@@ -4,14 +4,18 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <optional>
+#include <thread>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "estimate_flags.h"
 #include "solve/input_error.h"
 #include "solve/interrupt.h"
+#include "solve/memory_budget.h"
 #include "solve/output_files.h"
 #include "solve/progress.h"
 #include "cost/parameter_block.h"
@@ -122,6 +126,35 @@ void CheckRenderOutputs(const RenderCommandOptions& o) {
   if (!o.stats_path.empty()) CheckOutputPath(o.stats_path);
 }
 
+// The render's records (one pixel per thread) and images against the memory
+// the process may use; the paths' size from a pilot on a grid of each view.
+void CheckRenderMemory(const RenderCommandOptions& o, const SceneSetup& setup, const FurParams<double>& p) {
+  MemoryModel m;
+  m.resident = ResidentBytes();
+  m.threads = std::max(1, std::min<int>(setup.threads, int(std::max(1u, std::thread::hardware_concurrency()))));
+  std::vector<std::unique_ptr<PathTracer>> tracers;
+  std::vector<const PathTracer*> pointers;
+  std::vector<PixelRef> grid;
+  for (size_t v = 0; v < setup.scene.views.size(); ++v) {
+    const View& view = setup.scene.views[v];
+    tracers.push_back(std::make_unique<PathTracer>(*setup.fibers, view, int(v), setup.scene.background, setup.config,
+                                                   setup.render_settings));
+    pointers.push_back(tracers.back().get());
+    m.view_pixels.push_back(size_t(view.camera.width) * size_t(view.camera.height));
+    const int nx = std::min(16, view.camera.width), ny = std::min(16, view.camera.height);
+    for (int j = 0; j < ny; ++j) {
+      for (int i = 0; i < nx; ++i) {
+        grid.push_back({int(v), (2 * i + 1) * view.camera.width / (2 * nx), (2 * j + 1) * view.camera.height / (2 * ny)});
+      }
+    }
+  }
+  m.paths = MeasurePathFootprint(pointers, grid, {p}, setup.threads, int(grid.size()), 16);
+  MemoryEstimate estimate;
+  estimate.base = m.resident;
+  estimate.phases.push_back(RenderMemory(m, "render", "--spp", o.spp, !o.derivatives_path.empty()));
+  CheckMemory(estimate, AvailableMemory(o.memory_limit));
+}
+
 }  // namespace
 
 void AddRenderCommand(CLI::App& app, RenderCommandOptions* o) {
@@ -136,6 +169,7 @@ void AddRenderCommand(CLI::App& app, RenderCommandOptions* o) {
   cmd->add_option("--seed", o->seed, "Random seed");
   cmd->add_option("--exposure", o->exposure, "PNG only: linear scale before the sRGB curve")
       ->check(CLI::PositiveNumber & FiniteNumber());
+  AddMemoryLimitFlag(*cmd, &o->memory_limit);
 }
 
 int RunRenderCommand(const RenderCommandOptions& o) {
@@ -149,6 +183,7 @@ int RunRenderCommand(const RenderCommandOptions& o) {
   // Every parameter is known: a kappa of 0 switches the medulla off.
   const SceneSetup setup =
       SetUpScene(o.scene_path, o.threads, DefaultMedullaRange(), KnownParams::All(p), Interrupted);
+  CheckRenderMemory(o, setup, p);
   std::fprintf(stderr, "effects: %s\n", setup.effects.Summary().c_str());
   nlohmann::json stats = {{"scene", o.scene_path}, {"spp", o.spp}, {"seed", o.seed}, {"threads", setup.threads},
                           {"seconds", setup.seconds}};

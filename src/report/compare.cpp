@@ -21,6 +21,7 @@
 #include "report/trajectory.h"
 #include "solve/estimate.h"
 #include "solve/interrupt.h"
+#include "solve/memory_budget.h"
 #include "solve/output_files.h"
 
 namespace hairceres {
@@ -691,6 +692,22 @@ std::string ComparePage(const CompareOptions& o, const Comparison& c, const std:
   return HtmlPage("hairceres compare", body.str());
 }
 
+// Both runs, their final evaluations and the probe (or, with --report-only,
+// the probe alone) against the memory the process may use. The seeds' runs
+// follow one another, and a seed does not change what a run holds: the first
+// seed's stand for all.
+void CheckCompareMemory(const CompareOptions& o, const Experiment& e) {
+  const MemoryModel m = ModelOf(e, o.estimate.experiment);
+  MemoryEstimate estimate = ExperimentMemory(m, o.estimate.experiment);
+  if (!o.report_only) {
+    for (Solver solver : kSolvers) {
+      AddEstimateMemory(m, RunOptions(o, o.seeds.front(), solver, solver == kSolvers[0]), &estimate);
+    }
+  }
+  estimate.phases.push_back(ProbeMemory(m, o.probe));
+  CheckMemory(estimate, AvailableMemory(o.estimate.experiment.memory_limit));
+}
+
 }  // namespace
 
 int RunCompare(const CompareOptions& o) {
@@ -701,7 +718,8 @@ int RunCompare(const CompareOptions& o) {
   const InterruptHandler interrupt_handler;
   Comparison c;
   c.command = ShellCommand(o.command_words);
-  const Experiment e = SetUpExperimentIn(o.estimate.experiment, o.out_dir, out_existed);
+  const Experiment e = SetUpExperimentIn(o.estimate.experiment, o.out_dir, out_existed,
+                                         [&](const Experiment& set_up) { CheckCompareMemory(o, set_up); });
   PrintExperiment(e);
   c.truth = e.truth;
   RunSolvers(o, e, &c);

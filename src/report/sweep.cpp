@@ -15,6 +15,7 @@
 #include "report/svg_plot.h"
 #include "solve/estimate.h"
 #include "solve/interrupt.h"
+#include "solve/memory_budget.h"
 #include "solve/output_files.h"
 
 namespace hairceres {
@@ -331,6 +332,16 @@ bool RunPoint(const SweepOptions& o, const Experiment& e, SweepPoint* pt, bool f
   return true;
 }
 
+// Every run of the grid with its final evaluation, and the probe, against
+// the memory the process may use.
+void CheckSweepMemory(const SweepOptions& o, const std::vector<SweepPoint>& points, double budget, const Experiment& e) {
+  const MemoryModel m = ModelOf(e, o.estimate.experiment);
+  MemoryEstimate estimate = ExperimentMemory(m, o.estimate.experiment);
+  for (size_t i = 0; i < points.size(); ++i) AddEstimateMemory(m, PointOptions(o, points[i], budget, i == 0), &estimate);
+  estimate.phases.push_back(ProbeMemory(m, o.probe));
+  CheckMemory(estimate, AvailableMemory(o.estimate.experiment.memory_limit));
+}
+
 }  // namespace
 
 int RunSweep(const SweepOptions& o) {
@@ -343,7 +354,9 @@ int RunSweep(const SweepOptions& o) {
   s.command = ShellCommand(o.command_words);
   s.points = Grid(o);
   for (SweepPoint& pt : s.points) pt.command = PointCommand(o, pt, PointOptions(o, pt, s.budget, false), s.budget);
-  const Experiment e = SetUpExperimentIn(o.estimate.experiment, o.out_dir, out_existed);
+  const Experiment e = SetUpExperimentIn(o.estimate.experiment, o.out_dir, out_existed, [&](const Experiment& set_up) {
+    CheckSweepMemory(o, s.points, s.budget, set_up);
+  });
   PrintExperiment(e);
   int finished_runs = 0;
   for (size_t i = 0; i < s.points.size() && !s.interrupted; ++i) {

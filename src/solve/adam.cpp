@@ -115,7 +115,7 @@ SolveResult SolveAdam(const Experiment& e, const AdamOptions& o, uint64_t seed, 
     if (Interrupted() || clock.Seconds() > budget) break;
     const FurParams<double> x = a.Params();
     std::vector<PixelRef> pixels;
-    for (const SampledPixel& s : sampler.Draw(o.batch, rng)) pixels.push_back(sampler.pixel(s.index));
+    for (const SampledPixel& s : sampler.DrawSubset(o.batch, rng)) pixels.push_back(sampler.pixel(s.index));
     std::vector<double> grad(a.z.size(), 0.0);
     double loss = 0.0;
     bool finite = false;

@@ -9,6 +9,7 @@
 #include "solve/evaluation.h"
 #include "solve/interrupt.h"
 #include "solve/lm.h"
+#include "solve/solve_result.h"
 
 namespace hairceres {
 namespace {
@@ -96,9 +97,10 @@ nlohmann::json SettingsJson(const EstimateOptions& o, const Experiment& e) {
           {"time_budget", o.time_budget}};
 }
 
-Experiment SetUpExperimentIn(const ExperimentOptions& options, const std::string& folder, bool folder_existed) {
+Experiment SetUpExperimentIn(const ExperimentOptions& options, const std::string& folder, bool folder_existed,
+                             const ExperimentCheck& before_targets) {
   try {
-    return SetUpExperiment(options);
+    return SetUpExperiment(options, before_targets);
   } catch (...) {
     std::error_code ec;
     if (!folder_existed) std::filesystem::remove_all(folder, ec);
@@ -118,9 +120,24 @@ void PrintExperiment(const Experiment& e) {
   }
 }
 
+std::vector<std::string> CapNotes(const Experiment& e, const EstimateOptions& o) {
+  std::vector<std::string> notes;
+  const size_t covered = e.pool.size();
+  const auto note = [&](int pixels, const char* flag, const char* what) {
+    if (size_t(pixels) <= covered) return;
+    AddNote(&notes, std::string(flag) + " " + std::to_string(pixels) + " is more than the " + std::to_string(covered) +
+                        " covered pixels: " + what + " uses each covered pixel once");
+  };
+  if (o.solver == Solver::kLm) note(o.lm.pixels, "--lm-pixels", "each outer iteration");
+  if (o.solver == Solver::kAdam) note(o.adam.batch, "--adam-batch", "each step");
+  return notes;
+}
+
 RunRecord Estimate(const Experiment& e, const EstimateOptions& o) {
+  const std::vector<std::string> capped = CapNotes(e, o);
   SolveResult result = o.solver == Solver::kAdam ? SolveAdam(e, o.adam, o.seed, o.time_budget)
                                                  : SolveLm(e, o.lm, o.seed, o.time_budget);
+  result.notes.insert(result.notes.begin(), capped.begin(), capped.end());
   const std::filesystem::path out(o.out_dir);
   Evaluation ev;
   if (!result.interrupted) {

@@ -20,10 +20,16 @@ RunRecord Estimate(const Experiment& e, const EstimateOptions& options);
 // The settings as result.json records them (without "fixed").
 nlohmann::json SettingsJson(const EstimateOptions& options, const Experiment& e);
 
-// SetUpExperiment for results in `folder`: when it fails, a folder that did
-// not exist before (CreateOutputFolder's answer) is removed again, so that
-// bad input leaves nothing behind.
-Experiment SetUpExperimentIn(const ExperimentOptions& options, const std::string& folder, bool folder_existed);
+// SetUpExperiment for results in `folder`: when it fails (or `before_targets`
+// refuses), a folder that did not exist before (CreateOutputFolder's answer)
+// is removed again, so that bad input leaves nothing behind.
+Experiment SetUpExperimentIn(const ExperimentOptions& options, const std::string& folder, bool folder_existed,
+                             const ExperimentCheck& before_targets = {});
+
+// Requests beyond the scene are capped (PixelSampler::DrawSubset): more LM
+// pixels (or Adam pixels per step) than the scene covers use each covered
+// pixel once. The notes that say so (printed as they are made).
+std::vector<std::string> CapNotes(const Experiment& e, const EstimateOptions& options);
 
 // What the experiment is, on stderr: scene, covered pixels, effects, where
 // the target came from, what is frozen.

@@ -55,7 +55,8 @@ double Level(const Experiment& e, int view, int x, int y) {
 }
 
 // Pixels that count and whose camera rays can reach a fibre (16 stratified
-// rays); the others see only the background, whatever the parameters.
+// rays); the others see only the background, whatever the parameters. Their
+// targets are set once the targets are there (SetTargetValues).
 std::vector<PixelRef> CoveredPixels(const Experiment& e) {
   std::vector<PixelRef> pool;
   for (size_t v = 0; v < e.setup.scene.views.size(); ++v) {
@@ -68,12 +69,18 @@ std::vector<PixelRef> CoveredPixels(const Experiment& e) {
           const Ray r = cam.GenerateRay(x + (k % 4 + 0.5) / 4.0, y + (k / 4 + 0.5) / 4.0);
           covered = e.setup.fibers->Intersect(r.origin.cast<float>(), r.dir.cast<float>()).has_value();
         }
-        if (!covered) continue;
-        pool.push_back({int(v), x, y, double(e.targets[v].at(x, y, 0)), Level(e, int(v), x, y)});
+        if (covered) pool.push_back({int(v), x, y});
       }
     }
   }
   return pool;
+}
+
+void SetTargetValues(Experiment* e) {
+  for (PixelRef& px : e->pool) {
+    px.target = e->targets[px.view].at(px.x, px.y, 0);
+    px.level = Level(*e, px.view, px.x, px.y);
+  }
 }
 
 // A view's target rendered at the truth, through the cache.
@@ -239,7 +246,7 @@ std::string DefaultScenePath() {
   return (fs::path(HAIRCERES_SOURCE_DIR) / "data" / "scenes" / "default.json").string();
 }
 
-Experiment SetUpExperiment(const ExperimentOptions& o) {
+Experiment SetUpExperiment(const ExperimentOptions& o, const ExperimentCheck& before_targets) {
   Experiment e;
   e.is_default = o.scene_path.empty();
   const std::string scene_path = e.is_default ? DefaultScenePath() : o.scene_path;
@@ -256,11 +263,13 @@ Experiment SetUpExperiment(const ExperimentOptions& o) {
                                                      e.setup.scene.background, e.setup.config,
                                                      e.setup.render_settings));
   }
-  LoadTargets(o, &e);
   LoadMasks(&e);
   GroupExposures(&e);
   e.pool = CoveredPixels(e);
   if (e.pool.empty()) throw InputError(scene_path + ": the groom covers no pixel of any view");
+  if (before_targets) before_targets(e);
+  LoadTargets(o, &e);
+  SetTargetValues(&e);
   return e;
 }
 
@@ -290,6 +299,7 @@ PathRecords TracePixels(const Experiment& e, const std::vector<PixelRef>& pixels
                                         cancelled)) {
       return false;
     }
+    record->ops.shrink_to_fit();  // kept for the whole subset: exactly its paths' size (docs/memory.md)
     records[k] = std::move(record);
     return true;
   }, "trace interrupted");

@@ -50,11 +50,18 @@ struct Experiment {
 // The built-in default experiment's scene file (data/scenes/default.json).
 std::string DefaultScenePath();
 
-// Loads the scene, resolves its effects at the start, loads or renders the
-// targets and finds the covered pixels. Throws InputError (and the scene,
-// groom, parameter and image errors) naming the file; Interruption on Ctrl-C
-// during the medulla profiles' build, the pilot or a target render.
-Experiment SetUpExperiment(const ExperimentOptions& options);
+// Called by SetUpExperiment once the scene is loaded and the covered pixels
+// are known, before any target is loaded or rendered (e.targets is empty and
+// the pool's targets are 0): where a command refuses settings that cannot fit
+// in memory (solve/memory_budget.h), before any heavy work.
+using ExperimentCheck = std::function<void(const Experiment&)>;
+
+// Loads the scene, resolves its effects at the start, finds the covered
+// pixels, calls `before_targets`, and loads or renders the targets. Throws
+// InputError (and the scene, groom, parameter and image errors) naming the
+// file; Interruption on Ctrl-C during the medulla profiles' build, the pilot
+// or a target render.
+Experiment SetUpExperiment(const ExperimentOptions& options, const ExperimentCheck& before_targets = {});
 
 // body(k) for every k in [0, n), in parallel on the experiment's threads.
 // Polls Interrupted() before each k; once it is set, or once body returns

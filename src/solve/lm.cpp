@@ -147,7 +147,7 @@ void BoundExposures(ceres::Problem* problem, ExposureBlocks* blocks, double step
 Subset DrawAndTrace(const Experiment& e, const LmOptions& o, const PixelSampler& sampler, Rng& rng, uint64_t seed,
                     int k, const FurParams<double>& x) {
   Subset s;
-  s.drawn = sampler.Draw(o.pixels, rng);
+  s.drawn = sampler.DrawSubset(o.pixels, rng);
   for (const SampledPixel& d : s.drawn) s.pixels.push_back(sampler.pixel(d.index));
   s.value_paths = TracePixels(e, s.pixels, x, o.spp, HashSeed(seed, {0x12, uint64_t(k)}));
   s.variation_paths = TracePixels(e, s.pixels, x, o.deriv_spp, HashSeed(seed, {0x13, uint64_t(k)}));

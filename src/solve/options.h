@@ -32,6 +32,9 @@ struct ExperimentOptions {
   // Share of path directions drawn uniformly where the medulla scatters
   // (BcsdfConfig::defensive_fraction).
   double defensive_fraction = kDefaultDefensiveFraction;
+  // Bytes the process may use (--memory-limit); 0: the cgroup's limit, else
+  // physical memory (solve/memory_budget.h).
+  uint64_t memory_limit = 0;
 };
 
 // Levenberg-Marquardt on stochastic pixel subsets (src/solve/lm.h).

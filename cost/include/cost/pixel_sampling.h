@@ -38,6 +38,10 @@ class PixelSampler {
 
   // Draws `count` pixels with replacement.
   std::vector<SampledPixel> Draw(int count, Rng& rng) const;
+  // A solver's subset: Draw(count), or, when `count` is more than the pool's
+  // size, every pixel once (weight 1, in pool order, no draw from `rng`)
+  // rather than as many draws with duplicates.
+  std::vector<SampledPixel> DrawSubset(int count, Rng& rng) const;
 
   const std::vector<PixelRef>& pool() const { return pool_; }
   const PixelRef& pixel(int i) const { return pool_[i]; }
