@@ -32,9 +32,9 @@ phases=(
   "uncertainty-trace|uncertainty: tracing|0 0.5 1.5||-v --out \$out/est --lm-outer 1 --eval-spp 16"
   "uncertainty-covariance|uncertainty: covariance|0 0.3 0.8||-v --out \$out/est --lm-outer 1 --eval-spp 16"
   "adam|adam iteration    0|0 0.5 1.5||--solver adam --out \$out/est"
-  "probe|probe: 1 point(s)|0 0.5 1.5||probe --params $params --probe-spp 65536 -o \$out/probe.json"
-  "compare-probe|compare: probing|0 0.5 1.5||compare --out \$out/cmp --lm-outer 2 --time-budget 3 --eval-spp 16 --probe-spp 65536"
-  "sweep-probe|sweep: probing|0 0.5 1.5||sweep --out \$out/sweep --solvers lm --lm-pixels 16 --lm-spp 16 --lm-deriv-spp 16 --lm-outer 2 --eval-spp 16 --probe-spp 65536"
+  "probe|probe: 1 point(s)|0 0.5 1.5||probe --params $params --probe-pixels 4 --probe-spp 131072 -o \$out/probe.json"
+  "compare-probe|compare: probing|0 0.5 1.5||compare --out \$out/cmp --lm-outer 2 --time-budget 3 --eval-spp 16 --probe-pixels 4 --probe-spp 131072"
+  "sweep-probe|sweep: probing|0 0.5 1.5||sweep --out \$out/sweep --solvers lm --lm-pixels 16 --lm-spp 16 --lm-deriv-spp 16 --lm-outer 2 --eval-spp 16 --probe-pixels 4 --probe-spp 131072"
   "render|render front:   0%|0 1 3||render --scene $default_scene --params $params --spp 65536 -o \$out/image.exr"
 )
 

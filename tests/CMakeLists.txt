@@ -90,8 +90,8 @@ set(E2E_SUITES
   SweepReport.*       # 13-19 s
   ReportInterrupt.*   # Ctrl-C during compare and sweep, 5-13 s
   Interrupt.*         # Ctrl-C during render and estimates, 2-7 s
-  InterruptPhases.*   # Ctrl-C and SIGTERM at moments of every phase, TIME s
-  MemoryCli.*         # refusals, the cap and the estimate against measured peaks, TIME s
+  InterruptPhases.*   # Ctrl-C and SIGTERM at moments of every phase, 4-14 s (85 s in all)
+  MemoryCli.*         # refusals, the cap, the estimate against measured peaks: 9-29 s
   ProbeCommand.*      # 2-7 s
   BadInput.*          # 4-16 s
   CliTest.*)          # 2-8 s

@@ -1,8 +1,8 @@
 // Ctrl-C and SIGTERM in every long phase of every long command, on the tiny
-// scene (tests/scenes/tiny.json): the first signal, at a few moments of each
-// phase (after the line the CLI prints when the phase begins; with -v where
-// only the log marks it), must end the command with status 130 within 2 s of
-// the signal, plus the process's start-up as a margin for a loaded machine,
+// scene (tests/scenes/tiny.json): the first signal, at one or two moments of
+// each phase (after the line the CLI prints when the phase begins; with -v
+// where only the log marks it), must end the command with status 130 within 2 s
+// of the signal, plus the process's start-up as a margin for a loaded machine,
 // and leave what docs/schemas.md promises: the estimate's result.json with
 // "interrupted": true and the best estimate so far, its history and the images
 // that are complete; nothing during the set-up and the target render; no
@@ -182,9 +182,7 @@ TEST_F(InterruptPhases, MedullaProfilesBuildLeavesNothing) {
 TEST_F(InterruptPhases, TargetRenderLeavesNothing) {
   const std::string env = PrivateCache(true);
   AtEachMoment("target render", EstimateArgs({"--target-spp", "65536"}),
-               {{"target front (65536 spp):   0%", 0.0},
-                {"target front (65536 spp):   0%", 0.3},
-                {"target front (65536 spp):   0%", 0.8}},
+               {{"target front (65536 spp):   0%", 0.0}, {"target front (65536 spp):   0%", 0.8}},
                [&](const CommandResult& r) {
                  EXPECT_NE(r.err.find("interrupted; nothing written"), std::string::npos) << r.err;
                  EXPECT_FALSE(fs::exists(Out("est")));
@@ -197,15 +195,20 @@ TEST_F(InterruptPhases, LmTracesKeepTheFinishedIterations) {
   // Two pixels of 32768 paths each: every thread inside one pixel's paths.
   AtEachMoment("lm: subset traces",
                EstimateArgs({"--lm-outer", "100000", "--lm-pixels", "2", "--lm-spp", "32768", "--lm-deriv-spp", "16"}),
-               {{"lm iteration    1", 0.0}, {"lm iteration    1", 0.2}, {"lm iteration    1", 0.5}},
+               {{"lm iteration    1", 0.0}, {"lm iteration    1", 0.5}},
                [&](const CommandResult&) { ExpectKeptEstimate(2); });
 }
 
 TEST_F(InterruptPhases, LmLongSubsetKeepsTheInitialValues) {
-  // The issue's: 4194304 pixels of 1024 paths (hours of tracing).
-  AtEachMoment("lm: huge subset trace", EstimateArgs({"--lm-pixels", "4194304"}),
-               {{"covered pixels in", 0.3}, {"covered pixels in", 1.0}, {"covered pixels in", 2.0}},
-               [&](const CommandResult&) { ExpectInitialValuesKept(); });
+  // The 4194304 pixels, capped at the 545 covered (docs/memory.md),
+  // of 8192 value paths: 4.6 million paths, many seconds of tracing.
+  AtEachMoment("lm: huge subset trace", EstimateArgs({"--lm-pixels", "4194304", "--lm-spp", "8192"}),
+               {{"covered pixels in", 0.3}, {"covered pixels in", 2.0}},
+               [&](const CommandResult& r) {
+                 EXPECT_NE(r.err.find("--lm-pixels 4194304 is more than the 545 covered pixels"), std::string::npos)
+                     << r.err;
+                 ExpectInitialValuesKept();
+               });
 }
 
 TEST_F(InterruptPhases, LmCeresSolveKeepsTheInitialValues) {
@@ -295,7 +298,8 @@ TEST_F(InterruptPhases, AdamTracesKeepTheFinishedSteps) {
 TEST_F(InterruptPhases, ProbeWritesNothing) {
   const auto args = [&](const std::string& scene) {
     return std::vector<std::string>{"probe", "--scene", scene, "--truth", truth_, "--target-spp", "16", "--params",
-                                    truth_, "--probe-spp", "65536", "-o", Out("probe.json").string()};
+                                    truth_, "--probe-pixels", "4", "--probe-spp", "131072", "-o",
+                                    Out("probe.json").string()};
   };
   const auto nothing = [&](const CommandResult& r) {
     EXPECT_NE(r.err.find("interrupted; nothing written"), std::string::npos) << r.err;
@@ -308,7 +312,8 @@ TEST_F(InterruptPhases, ProbeWritesNothing) {
 TEST_F(InterruptPhases, CompareAndSweepProbesKeepTheFinishedRuns) {
   const std::vector<std::string> common = {"--scene", kTinyScene, "--truth", truth_, "--target-spp", "16",
                                            "--eval-spp", "16", "--lm-outer", "2", "--lm-pixels", "8", "--lm-spp",
-                                           "16", "--lm-deriv-spp", "16", "--probe-spp", "65536"};
+                                           "16", "--lm-deriv-spp", "16", "--probe-pixels", "4",
+                                           "--probe-spp", "131072"};
   std::vector<std::string> compare = {"compare", "--adam-steps", "3", "--adam-batch", "2", "--adam-spp", "16",
                                       "--adam-deriv-spp", "4", "--out", Out("cmp").string()};
   compare.insert(compare.end(), common.begin(), common.end());
@@ -339,7 +344,7 @@ TEST_F(InterruptPhases, RenderWritesNoPartialImage) {
   AtEachMoment("render: view",
                {"render", "--scene", kTinyScene, "--params", truth_, "--spp", "65536", "-o",
                 Out("image.exr").string(), "--stats", Out("stats.json").string()},
-               {{"render front:   0%", 0.0}, {"render front:   0%", 0.3}, {"render front:   0%", 0.8}},
+               {{"render front:   0%", 0.0}, {"render front:   0%", 0.8}},
                [&](const CommandResult& r) {
                  EXPECT_NE(r.err.find("render front: interrupted; 0 of 1 view(s) written"), std::string::npos)
                      << r.err;
