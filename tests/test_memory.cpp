@@ -250,8 +250,9 @@ TEST_F(MemoryCli, EstimateIsWithinAFactorOneAndAHalfOfTheMeasuredPeak) {
       {"lm_small", EstimateArgs("lm_small", "--lm-outer 1 --lm-pixels 64 --lm-spp 64 --lm-deriv-spp 64 --lm-inner 1") + quick},
       {"lm_records", EstimateArgs("lm_records", "--lm-outer 1 --lm-pixels 545 --lm-spp 2048 --lm-deriv-spp 64 "
                                                 "--lm-inner 1 --lm-line-search off") + quick},
+      // (its uncertainty with 32 paths a pixel: 7 s less, and the Adam step the largest phase)
       {"adam_records", EstimateArgs("adam_records", "--solver adam --adam-steps 1 --adam-batch 128 --adam-spp 8192 "
-                                                    "--adam-deriv-spp 32") + quick},
+                                                    "--adam-deriv-spp 32 --lm-deriv-spp 32") + quick},
       {"render", "-v render --scene " + kTinyScene + " --params " + truth_ + " --spp 64 --derivatives " +
                      (dir_ / "d.exr").string() + " -o " + (dir_ / "r.exr").string()},
   };

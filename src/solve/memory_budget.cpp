@@ -175,6 +175,9 @@ PathFootprint MeasurePathFootprint(const std::vector<const PathTracer*>& tracers
   }
   f.bytes_per_path = sum / double(bytes.size());
   f.pixels = int(bytes.size());
+  VLOG(1) << "memory: a path takes " << f.bytes_per_path << " B in its record on average, "
+          << f.max_bytes_per_path << " B at the pilot's largest pixel (" << f.pixels << " pixels x "
+          << paths_per_pixel << " paths)";
   return f;
 }
 
