@@ -123,6 +123,8 @@ set(E2E_SUITES
   SuiteReport.*       # suite --quick, run once for both tests
   ReportInterrupt.*   # Ctrl-C during compare and sweep, 5-13 s
   Interrupt.*         # Ctrl-C during render and estimates, 2-7 s
+  InterruptPhases.*   # Ctrl-C and SIGTERM at moments of every phase, 4-14 s (85 s in all)
+  MemoryCli.*         # refusals, the cap, the estimate against measured peaks: 9-29 s
   ProbeCommand.*      # 2-7 s
   FisherCommand.*     # 1-3 s
   BadInput.*          # 4-16 s

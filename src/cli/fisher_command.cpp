@@ -11,8 +11,10 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "estimate_flags.h"
 #include "solve/experiment.h"
 #include "solve/interrupt.h"
+#include "solve/memory_budget.h"
 #include "solve/output_files.h"
 
 namespace hairceres {
@@ -37,6 +39,7 @@ CLI::App* AddFisherCommand(CLI::App& app, FisherCommandOptions* o) {
                   "Fraction of sampled path directions drawn uniformly where the medulla scatters")
       ->check(CLI::Range(0.0, 0.9));
   sub->add_option("-o,--out", o->out_path, "JSON file written (default fisher.json)");
+  AddMemoryLimitFlag(*sub, &o->experiment.memory_limit);
   return sub;
 }
 
@@ -49,7 +52,15 @@ int RunFisherCommand(const FisherCommandOptions& command) {
   o.experiment.truth_path.clear();
   o.experiment.load_targets = false;
   const InterruptHandler interrupt_handler;
-  const Experiment e = SetUpExperiment(o.experiment);
+  const Experiment e = SetUpExperiment(o.experiment, [&](const Experiment& set_up) {
+    const MemoryModel m = ModelOf(set_up, o.experiment);
+    // No target is rendered or read: the targets are zero images.
+    MemoryEstimate estimate;
+    estimate.base = m.resident;
+    for (size_t pixels : m.view_pixels) estimate.kept.push_back({"a zero target", 4.0 * double(pixels)});
+    estimate.phases.push_back(FisherMemory(m, o.fisher, "--spp"));
+    CheckMemory(estimate, AvailableMemory(o.experiment.memory_limit));
+  });
   std::fprintf(stderr, "%s; %zu covered pixels in %zu view(s)\neffects: %s\n",
                e.is_default ? "default experiment" : e.setup.scene.path.c_str(), e.pool.size(),
                e.setup.scene.views.size(), e.setup.effects.Summary().c_str());

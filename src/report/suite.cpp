@@ -14,6 +14,7 @@
 #include "report/svg_plot.h"
 #include "solve/estimate.h"
 #include "solve/interrupt.h"
+#include "solve/memory_budget.h"
 #include "solve/output_files.h"
 #include "solve/run_record.h"
 
@@ -213,7 +214,13 @@ bool RunOne(const SuiteOptions& o, const std::string& scene, const SuiteTruth& t
   eo.experiment.truth_path = (dir / "truth.json").string();
   eo.experiment.init_path = (dir / "start.json").string();
   eo.out_dir = dir.string();
-  const Experiment e = SetUpExperiment(eo.experiment);
+  const Experiment e = SetUpExperiment(eo.experiment, [&](const Experiment& set_up) {
+    const MemoryModel m = ModelOf(set_up, eo.experiment);
+    MemoryEstimate estimate = ExperimentMemory(m, eo.experiment);
+    AddEstimateMemory(m, eo, &estimate);
+    if (!*bounds) estimate.phases.push_back(FisherMemory(m, o.fisher, "--fisher-spp"));
+    CheckMemory(estimate, AvailableMemory(eo.experiment.memory_limit));
+  });
   if (!*bounds) {
     FisherOptions fo = o.fisher;
     fo.target_spp = eo.experiment.target_spp;
@@ -270,7 +277,13 @@ int RunSuite(const SuiteOptions& o) {
     for (const SuiteTruth& truth : DrawSuiteTruths(o.truths, rng)) {
       std::optional<FisherBounds> bounds;
       for (const std::string& start : o.starts) {
-        if (Interrupted() || !RunOne(o, scene, truth, start, &bounds, &s)) s.interrupted = true;
+        bool finished = false;
+        try {
+          finished = !Interrupted() && RunOne(o, scene, truth, start, &bounds, &s);
+        } catch (const Interruption&) {
+          // in the Fisher bound or the set-up: the finished estimates are kept
+        }
+        if (!finished) s.interrupted = true;
         if (s.interrupted) break;
         WriteSuiteOutputs(o, s);
       }

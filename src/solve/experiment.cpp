@@ -1,10 +1,12 @@
 #include "solve/experiment.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 
 #include <glog/logging.h>
@@ -54,8 +56,8 @@ double Level(const Experiment& e, int view, int x, int y) {
 }
 
 // Pixels that count and whose camera rays can reach a fibre (16 stratified
-// rays); the others see only the background, whatever the parameters.
-// The unmasked pixels the groom covers; their target values come with the targets.
+// rays); the others see only the background, whatever the parameters. Their
+// targets are set once the targets are there (SetTargetValues).
 std::vector<PixelRef> CoveredPixels(const Experiment& e) {
   std::vector<PixelRef> pool;
   for (size_t v = 0; v < e.setup.scene.views.size(); ++v) {
@@ -68,11 +70,18 @@ std::vector<PixelRef> CoveredPixels(const Experiment& e) {
           const Ray r = cam.GenerateRay(x + (k % 4 + 0.5) / 4.0, y + (k / 4 + 0.5) / 4.0);
           covered = e.setup.fibers->Intersect(r.origin.cast<float>(), r.dir.cast<float>()).has_value();
         }
-        if (covered) pool.push_back({int(v), x, y, 0.0, 0});
+        if (covered) pool.push_back({int(v), x, y});
       }
     }
   }
   return pool;
+}
+
+void SetTargetValues(Experiment* e) {
+  for (PixelRef& px : e->pool) {
+    px.target = e->targets[px.view].at(px.x, px.y, 0);
+    px.level = Level(*e, px.view, px.x, px.y);
+  }
 }
 
 // A view's target rendered at the truth, through the cache.
@@ -260,7 +269,7 @@ std::string DefaultScenePath() {
   return (fs::path(HAIRCERES_SOURCE_DIR) / "data" / "scenes" / "default.json").string();
 }
 
-Experiment SetUpExperiment(const ExperimentOptions& o) {
+Experiment SetUpExperiment(const ExperimentOptions& o, const ExperimentCheck& before_targets) {
   Experiment e;
   e.is_default = o.scene_path.empty();
   const std::string scene_path = e.is_default ? DefaultScenePath() : o.scene_path;
@@ -269,7 +278,7 @@ Experiment SetUpExperiment(const ExperimentOptions& o) {
   e.init = !o.init_path.empty() ? LoadFurParams(o.init_path) : SeedInitial();
   e.fixed = ParseFixedParameters(o.fix);
   // The medulla profiles cover the range the bounds and the fixed parameters can reach.
-  e.setup = SetUpScene(scene_path, o.threads, ReachableMedullaRange(e.init, e.fixed), KnownAtStart(e));
+  e.setup = SetUpScene(scene_path, o.threads, ReachableMedullaRange(e.init, e.fixed), KnownAtStart(e), Interrupted);
   e.setup.config.defensive_fraction = o.defensive_fraction;
   FreezeUnshown(&e);
   for (size_t v = 0; v < e.setup.scene.views.size(); ++v) {
@@ -282,27 +291,42 @@ Experiment SetUpExperiment(const ExperimentOptions& o) {
   GroupExposures(&e);
   e.pool = CoveredPixels(e);
   if (e.pool.empty()) throw InputError(scene_path + ": the groom covers no pixel of any view");
+  if (before_targets) before_targets(e);
   LoadTargets(o, &e);
-  for (PixelRef& px : e.pool) {
-    px.target = e.targets[px.view].at(px.x, px.y, 0);
-    px.level = Level(e, px.view, px.x, px.y);
-  }
+  SetTargetValues(&e);
   return e;
+}
+
+void ParallelForInterruptible(const Experiment& e, size_t n, const std::function<bool(size_t)>& body,
+                              const char* what) {
+  std::atomic<bool> stopped{false};
+  tbb::task_arena arena(e.setup.threads);
+  arena.execute([&] {
+    tbb::parallel_for(size_t(0), n, [&](size_t k) {
+      // Once interrupted, the remaining items are skipped.
+      if (stopped.load(std::memory_order_relaxed)) return;
+      if (Interrupted() || !body(k)) stopped = true;
+    });
+  });
+  if (stopped) throw Interruption(what);
 }
 
 PathRecords TracePixels(const Experiment& e, const std::vector<PixelRef>& pixels, const FurParams<double>& p,
                         int spp, uint64_t seed) {
   PathRecords records(pixels.size());
-  tbb::task_arena arena(e.setup.threads);
-  arena.execute([&] {
-    tbb::parallel_for(size_t(0), pixels.size(), [&](size_t k) {
-      auto record = std::make_shared<PathRecord>();
-      RenderCounters counters;
-      const PixelRef& px = pixels[k];
-      e.tracers[px.view]->TracePixel(px.x, px.y, p, spp, HashSeed(seed, {k}), record.get(), &counters);
-      records[k] = std::move(record);
-    });
-  });
+  const CancelCheck cancelled = Interrupted;
+  ParallelForInterruptible(e, pixels.size(), [&](size_t k) {
+    auto record = std::make_shared<PathRecord>();
+    RenderCounters counters;
+    const PixelRef& px = pixels[k];
+    if (!e.tracers[px.view]->TracePixel(px.x, px.y, p, spp, HashSeed(seed, {k}), record.get(), &counters,
+                                        cancelled)) {
+      return false;
+    }
+    record->ops.shrink_to_fit();  // kept for the whole subset: exactly its paths' size (docs/memory.md)
+    records[k] = std::move(record);
+    return true;
+  }, "trace interrupted");
   return records;
 }
 

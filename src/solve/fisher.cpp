@@ -25,8 +25,6 @@ using json = nlohmann::json;
 
 // Seeds of the two path sets and of the pixel draw (streams of their own).
 constexpr uint64_t kSetA = 0xa, kSetB = 0xb, kDraw = 0x51;
-// Pixels traced at a time: the path records of a chunk are kept, not the image's.
-constexpr size_t kChunk = 256;
 
 // Welford over the contributions of paths [begin, end): mean, sum of squared
 // deviations, mean derivative.
@@ -145,12 +143,12 @@ std::vector<FisherPixel> TraceFisherPixels(const Experiment& e, const std::vecto
   }
   std::vector<FisherPixel> out(pixels.size());
   tbb::task_arena arena(e.setup.threads);
-  for (size_t begin = 0; begin < pixels.size(); begin += kChunk) {
+  for (size_t begin = 0; begin < pixels.size(); begin += kFisherChunk) {
     if (Interrupted()) {
       if (o.progress) std::fprintf(stderr, "\nfisher: interrupted\n");
       throw Interruption("fisher interrupted");
     }
-    const std::vector<PixelRef> chunk(pixels.begin() + begin, pixels.begin() + std::min(pixels.size(), begin + kChunk));
+    const std::vector<PixelRef> chunk(pixels.begin() + begin, pixels.begin() + std::min(pixels.size(), begin + kFisherChunk));
     const PathRecords a = TracePixels(e, chunk, p, o.spp, HashSeed(o.seed, {kSetA, begin}));
     const PathRecords b = TracePixels(e, chunk, p, o.spp, HashSeed(o.seed, {kSetB, begin}));
     arena.execute([&] {

@@ -103,6 +103,10 @@ FisherSums SumFisher(const Experiment& e, const std::vector<FisherPixel>& pixels
                      const std::vector<double>& target_variance, const std::vector<double>& metric_weight,
                      double sampling_weight);
 
+// Pixels traced (two path sets each) before their values are reduced: the
+// records of one chunk are all that is held at once.
+constexpr size_t kFisherChunk = 256;
+
 struct FisherOptions {
   int spp = 1024;         // paths per pixel in each of the two sets (at least 2)
   int target_spp = 8192;  // paths per pixel of the target whose noise bounds the estimate

@@ -96,9 +96,11 @@ double AddSubsetResiduals(const Experiment& e, const Subset& s, const Exposures&
       continue;
     }
     loss += term;
-    // r(x) = t - s (I_V(x_k) + I_A(x) - I_A(x_k)).
+    // r(x) = t - s (I_V(x_k) + I_A(x) - I_A(x_k)). Once interrupted, every
+    // evaluation fails: Ceres rejects the step and the callback aborts.
     problem->AddResidualBlock(new PixelResidual(s.variation_paths[j], t / scale + variation_at_x - value,
-                                                std::sqrt(weight) * scale, e.setup.config, px, non_finite),
+                                                std::sqrt(weight) * scale, e.setup.config, px, non_finite,
+                                                Interrupted),
                               nullptr, y);
   }
   return loss;
@@ -107,11 +109,12 @@ double AddSubsetResiduals(const Experiment& e, const Subset& s, const Exposures&
 Subset DrawAndTrace(const Experiment& e, const LmOptions& o, const PixelSampler& sampler, Rng& rng, uint64_t seed,
                     int k, const FurParams<double>& x) {
   Subset s;
-  s.drawn = sampler.Draw(o.pixels, rng);
+  s.drawn = sampler.DrawSubset(o.pixels, rng);
   for (const SampledPixel& d : s.drawn) s.pixels.push_back(sampler.pixel(d.index));
   s.value_paths = TracePixels(e, s.pixels, x, o.spp, HashSeed(seed, {0x12, uint64_t(k)}));
   s.variation_paths = TracePixels(e, s.pixels, x, o.deriv_spp, HashSeed(seed, {0x13, uint64_t(k)}));
   for (size_t j = 0; j < s.pixels.size(); ++j) {
+    if (Interrupted()) throw Interruption("subset interrupted");
     s.value.push_back(ReplayPath(*s.value_paths[j], x, e.setup.config));
     s.variation_at_x.push_back(ReplayPath(*s.variation_paths[j], x, e.setup.config));
   }
@@ -142,7 +145,11 @@ LmOuterStep LmOuterIteration(const Experiment& e, const LmOptions& o, const Pixe
   StopOnInterrupt stop;
   options.callbacks.push_back(&stop);
   ceres::Solver::Summary summary;
+  VLOG(1) << iteration << "traced in " << out.trace_seconds << " s; solving " << problem.NumResidualBlocks()
+          << " residual blocks";
   if (problem.NumResidualBlocks() > 0) ceres::Solve(options, &problem, &summary);
+  // Interrupted, the residuals fail and the callback aborts: no step.
+  if (Interrupted()) throw Interruption("outer iteration interrupted");
   out.solve_seconds = summary.total_time_in_seconds;
   // Ceres rejects every trial step with a non-finite residual or Jacobian.
   if (non_finite.count() > 0) {
@@ -216,7 +223,12 @@ SolveResult SolveLm(const Experiment& e, const LmOptions& o, uint64_t seed, doub
   for (int k = 0; k < o.max_outer; ++k) {
     if (Interrupted()) break;
     if (time_budget > 0.0 && clock.Seconds() > time_budget) break;
-    const LmOuterStep step = LmOuterIteration(e, o, sampler, rng, seed, k, x, exposure, &result.notes);
+    LmOuterStep step;
+    try {
+      step = LmOuterIteration(e, o, sampler, rng, seed, k, x, exposure, &result.notes);
+    } catch (const Interruption&) {
+      break;  // the iteration is incomplete: the estimate is that of the finished ones
+    }
     result.history.push_back({clock.Seconds(), step.loss, x, step.exposure});
     PrintProgress("lm", k, step.loss, clock.Seconds());
     if (!step.finite) continue;

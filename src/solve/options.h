@@ -35,6 +35,9 @@ struct ExperimentOptions {
   // False: no target is loaded or rendered (every view's target is zero),
   // for commands that only trace at given parameters (`hairceres fisher`).
   bool load_targets = true;
+  // Bytes the process may use (--memory-limit); 0: the cgroup's limit, else
+  // physical memory (solve/memory_budget.h).
+  uint64_t memory_limit = 0;
 };
 
 // Levenberg-Marquardt on stochastic pixel subsets (src/solve/lm.h).

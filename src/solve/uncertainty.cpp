@@ -5,14 +5,14 @@
 
 #include <ceres/ceres.h>
 #include <ceres/covariance.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
+#include <glog/logging.h>
 
 #include "cost/fur_problem.h"
 #include "cost/image_metric.h"
 #include "cost/jacobian_noise.h"
 #include "cost/parameter_block.h"
 #include "cost/pixel_residual.h"
+#include "solve/interrupt.h"
 #include "solve/solve_result.h"
 
 namespace hairceres {
@@ -70,16 +70,14 @@ PixelInformation Information(const Experiment& e, const std::vector<PixelRef>& p
   FurParams<Jet10> pj;
   for (int i = 0; i < kNumFurParams; ++i) pj[i] = Jet10(p[i], i);
   const BcsdfParams<Jet10> prepared = PrepareBcsdfParams(pj, e.setup.config);
-  tbb::task_arena arena(e.setup.threads);
-  arena.execute([&] {
-    tbb::parallel_for(size_t(0), pixels.size(), [&](size_t j) {
-      std::vector<Jet10> path_values;
-      ReplayPath(*records[j], prepared, nullptr, &path_values);
-      const double s = exposure[pixels[j].view];  // J = s dI/dx
-      per_pixel[j].AddPixel(path_values, s * s * RelativeWeight(pixels[j].level) / double(pixels.size()));
-      (*halves)[j] = FisherPixel::FromHalves(pixels[j].view, path_values);
-    });
-  });
+  ParallelForInterruptible(e, pixels.size(), [&](size_t j) {
+    std::vector<Jet10> path_values;
+    ReplayPath(*records[j], prepared, nullptr, &path_values);
+    const double s = exposure[pixels[j].view];  // J = s dI/dx
+    per_pixel[j].AddPixel(path_values, s * s * RelativeWeight(pixels[j].level) / double(pixels.size()));
+    (*halves)[j] = FisherPixel::FromHalves(pixels[j].view, path_values);
+    return true;
+  }, "uncertainty interrupted");
   PixelInformation information;
   for (const PixelInformation& one : per_pixel) information.Add(one);
   return information;
@@ -138,6 +136,7 @@ Uncertainty EstimateUncertainty(const Experiment& e, const FurParams<double>& p,
   const int count = std::min<int>(2048, int(e.pool.size()) * 4);
   std::vector<PixelRef> pixels;
   for (const SampledPixel& s : sampler.Draw(count, rng)) pixels.push_back(sampler.pixel(s.index));
+  VLOG(1) << "uncertainty: tracing " << pixels.size() << " pixels, " << deriv_spp << " paths each";
   const PathRecords records = TracePixels(e, pixels, p, deriv_spp, HashSeed(seed, {0x32}));
   FurParams<double> y = p;
   ExposureBlocks blocks(e, exposure);
@@ -149,11 +148,12 @@ Uncertainty EstimateUncertainty(const Experiment& e, const FurParams<double>& p,
     if (double* log_exposure = blocks.Block(e, px.view)) {
       problem.AddResidualBlock(
           new ExposedPixelResidual(records[j], px.target, 0.0, scale * exposure[px.view], e.setup.config, px,
-                                   &non_finite),
+                                   &non_finite, Interrupted),
           nullptr, y.v.data(), log_exposure);
     } else {
       const double s = exposure[px.view];
-      problem.AddResidualBlock(new PixelResidual(records[j], px.target / s, scale * s, e.setup.config, px, &non_finite),
+      problem.AddResidualBlock(new PixelResidual(records[j], px.target / s, scale * s, e.setup.config, px,
+                                                 &non_finite, Interrupted),
                                nullptr, y.v.data());
     }
   }
@@ -165,10 +165,15 @@ Uncertainty EstimateUncertainty(const Experiment& e, const FurParams<double>& p,
   const FisherBounds bounds = BoundsAtEstimate(e, pixels, halves, exposure);
   for (int i = 0; i < kNumFurParams; ++i) u.verdict[i] = bounds.verdict[i];
   u.bound_percent = bounds.percent;
+  VLOG(1) << "uncertainty: covariance of " << pixels.size() << " pixels";
   const auto c = ScaledCovariance(&problem, y.v.data(), &blocks.log_value, free.size(), e.setup.threads);
-  // A non-finite pixel makes the covariance fail: say which one.
-  if (!c && non_finite.count() > 0) AddNote(notes, "uncertainty not computed: " + non_finite.Summary(e.ViewNames()));
-  if (!c) return u;
+  // Interrupted, the residuals fail and so does the covariance.
+  if (Interrupted()) throw Interruption("uncertainty interrupted");
+  if (!c) {
+    // A non-finite pixel makes the covariance fail: say which one.
+    if (non_finite.count() > 0) AddNote(notes, "uncertainty not computed: " + non_finite.Summary(e.ViewNames()));
+    return u;
+  }
   const std::array<std::optional<double>, kNumFurParams> widen = JacobianNoiseFactors(information, e.fixed);
   // The verdict is reported beside the covariance, not in its place: where
   // the paths' values are heavy-tailed (the default scene at 2 x 128 paths)

@@ -2,12 +2,12 @@
 // subset, scaled by the residuals' variance and widened by the factor by which
 // the Jacobians' own sampling noise overstates their information
 // (cost/jacobian_noise.h). Null for fixed parameters and for those the images
-// cannot determine. Which those are is the Fisher information's verdict
+// cannot determine: where the covariance is singular or the widening factor
+// is undefined. Beside it, the Fisher information's verdict and bound
 // (solve/fisher.h) at the estimate, from the same paths split into two
-// independent halves: a parameter whose bound exceeds 10% of its range is
-// undetermined (null). A determined or weak one gets the larger of the
-// widened covariance's sd and the bound, as no unbiased estimate beats the
-// bound.
+// independent halves; informational only (on heavy-tailed scenes the cross
+// estimate is indefinite), except that no sd below an existing bound is
+// reported, as no unbiased estimate beats it.
 #pragma once
 
 #include <array>
@@ -34,7 +34,7 @@ struct Uncertainty {
 // `deriv_spp` paths per pixel on up to 2048 pixels, at p and the views'
 // exposures; fitted exposures are estimated jointly, so that the trade-off of
 // a scale against the absorptions widens both. Notes say why nothing was
-// computed (a non-finite pixel).
+// computed (a non-finite pixel). Throws Interruption on Ctrl-C.
 Uncertainty EstimateUncertainty(const Experiment& e, const FurParams<double>& p, const Exposures& exposure,
                                 int deriv_spp, uint64_t seed, std::vector<std::string>* notes);
 
