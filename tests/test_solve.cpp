@@ -202,6 +202,29 @@ TEST(Speedup, PerSeedAndTheMedianWithLowerBounds) {
   EXPECT_FALSE(low.per_seed[2].speedup);      // neither got there
   EXPECT_DOUBLE_EQ(*low.median, 30.0);        // of 0 and 60
   EXPECT_TRUE(low.lower_bound);
+  EXPECT_FALSE(low.at_start);
+}
+
+// A level the start is already at (Adam ended no better than where both
+// began, as the parameter error of the default compare did): no speed-up,
+// rather than a ratio of zeros.
+TEST(Speedup, ALevelTheStartIsAtHasNoSpeedup) {
+  const std::vector<MeasuredTrajectory> adam = {Measured({{0, 0.143}, {600, 0.147}}),
+                                                Measured({{0, 0.143}, {600, 0.150}})};
+  const std::vector<MeasuredTrajectory> lm = {Measured({{0, 0.143}, {5, 0.15}, {100, 0.05}}),
+                                              Measured({{0, 0.143}, {100, 0.04}})};
+  const Speedup s = SpeedupAt(0.147, {1, 2}, adam, lm, 600.0);
+  EXPECT_TRUE(s.at_start);
+  EXPECT_FALSE(s.median);
+  for (const SeedSpeedup& one : s.per_seed) {
+    EXPECT_DOUBLE_EQ(*one.lm_seconds, 0.0);
+    EXPECT_FALSE(one.speedup);
+  }
+  // Below the start the ratio is back.
+  const Speedup below = SpeedupAt(0.1, {1, 2}, adam, lm, 600.0);
+  EXPECT_FALSE(below.at_start);
+  EXPECT_DOUBLE_EQ(*below.median, 6.0);  // 600 / 100 for both, lower bounds
+  EXPECT_TRUE(below.per_seed[0].lower_bound);
 }
 
 TEST(Speedup, MedianAndMedianTrajectory) {

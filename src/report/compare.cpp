@@ -261,7 +261,7 @@ json SpeedupJson(const Speedup& s) {
                         {"lower_bound", one.lower_bound}});
   }
   return {{"level", s.level}, {"median", OptionalJson(s.median)}, {"lower_bound", s.lower_bound},
-          {"per_seed", per_seed}};
+          {"at_start", s.at_start}, {"per_seed", per_seed}};
 }
 
 json SolverJson(const Comparison& c, const SeedRuns& seed, const SolverRun& r) {
@@ -378,7 +378,10 @@ std::string IntroSection(const CompareOptions& o, const Comparison& c) {
   } else if (c.headline) {
     body << HeadlineSentence(*c.headline, "probe loss", int(c.headline->per_seed.size()));
   }
-  if (c.headline_param) {
+  if (c.headline_param && c.headline_param->at_start) {
+    body << "<p><strong>Adam's median final parameter RMS error (" << ShortNumber(c.headline_param->level)
+         << ") is no lower than the start's</strong>: there is no time to compare at it.</p>\n";
+  } else if (c.headline_param) {
     body << HeadlineSentence(*c.headline_param, "parameter RMS error", int(c.headline_param->per_seed.size()));
   }
   if (c.speedup) {

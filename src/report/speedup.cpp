@@ -29,15 +29,18 @@ Speedup SpeedupAt(double level, const std::vector<uint64_t>& seeds, const std::v
   Speedup s;
   s.level = level;
   std::vector<double> values;
+  size_t seeds_at_start = 0;
   for (size_t k = 0; k < seeds.size(); ++k) {
     SeedSpeedup one;
     one.seed = seeds[k];
     one.adam_seconds = TimeToReach(adam[k], level);
     one.lm_seconds = TimeToReach(lm[k], level);
-    if (one.lm_seconds) {
+    const bool at_start = one.lm_seconds && *one.lm_seconds <= 0.0;
+    if (at_start) {
+      ++seeds_at_start;  // both solvers start there: no time to compare
+    } else if (one.lm_seconds) {
       one.lower_bound = !one.adam_seconds;
-      // At 0 s the start itself is at the level (both solvers start there).
-      one.speedup = *one.lm_seconds > 0.0 ? one.adam_seconds.value_or(adam_budget) / *one.lm_seconds : 1.0;
+      one.speedup = one.adam_seconds.value_or(adam_budget) / *one.lm_seconds;
     } else if (one.adam_seconds) {
       one.speedup = 0.0;
     }
@@ -45,6 +48,7 @@ Speedup SpeedupAt(double level, const std::vector<uint64_t>& seeds, const std::v
     s.per_seed.push_back(one);
   }
   s.median = Median(values);
+  s.at_start = !seeds.empty() && seeds_at_start == seeds.size();
   // A lower bound could raise the median when raising it to infinity does.
   std::vector<double> raised;
   for (const SeedSpeedup& one : s.per_seed) {

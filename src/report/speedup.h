@@ -23,7 +23,8 @@ struct SeedSpeedup {
   std::optional<double> adam_seconds, lm_seconds;  // null: never reached
   // Adam's time over LM's, or budget / LM's time (lower_bound) when Adam
   // never got there; 0 when LM never got there (LM bought nothing); null when
-  // neither did.
+  // neither did, or when both were there at 0 s (the start is at the level:
+  // there is no time to compare).
   std::optional<double> speedup;
   bool lower_bound = false;
 };
@@ -35,6 +36,9 @@ struct Speedup {
   // The true median may be larger: a lower bound among the speed-ups could
   // raise it.
   bool lower_bound = false;
+  // Every seed's start is at the level already (Adam ended no better than
+  // where it began): no speed-up exists.
+  bool at_start = false;
 };
 
 // `adam` and `lm` hold one trajectory per seed, in the order of `seeds`.
