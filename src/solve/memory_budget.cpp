@@ -94,6 +94,13 @@ std::string Paths(int pixels, int a, const std::string& flag_a, int b, const std
          std::to_string(a) + " + " + flag_b + " " + std::to_string(b) + ")";
 }
 
+// A solver's subset or batch: each pixel's value and variation records.
+MemoryItem SolverRecords(const MemoryModel& m, const std::string& pixels_flag, double pixels, int spp,
+                         const std::string& spp_flag, int deriv_spp, const std::string& deriv_flag) {
+  return Records(m, pixels_flag + " " + Paths(int(pixels), spp, spp_flag, deriv_spp, deriv_flag), 2.0 * pixels,
+                 0.5 * (double(spp) + deriv_spp), std::max(spp, deriv_spp));
+}
+
 std::optional<double> ReadNumber(const std::string& path) {
   std::ifstream in(path);
   std::string text;
@@ -254,8 +261,7 @@ MemoryPhase TargetRenderMemory(const MemoryModel& m, int target_spp) {
 MemoryPhase LmMemory(const MemoryModel& m, const LmOptions& o) {
   const double pixels = Drawn(m, o.pixels);
   MemoryPhase p{"LM outer iteration", {}};
-  p.items.push_back(Records(m, "--lm-pixels " + Paths(int(pixels), o.spp, "--lm-spp", o.deriv_spp, "--lm-deriv-spp"),
-                            2.0 * pixels, 0.5 * (double(o.spp) + o.deriv_spp), std::max(o.spp, o.deriv_spp)));
+  p.items.push_back(SolverRecords(m, "--lm-pixels", pixels, o.spp, "--lm-spp", o.deriv_spp, "--lm-deriv-spp"));
   p.items.push_back({"--lm-pixels " + std::to_string(int(pixels)) + " residual blocks and Ceres' dense problem",
                      pixels * kLmPixelBytes});
   p.items.push_back({"the pixel sampler", double(m.covered) * (sizeof(PixelRef) + sizeof(int))});
@@ -266,8 +272,8 @@ MemoryPhase LmMemory(const MemoryModel& m, const LmOptions& o) {
 MemoryPhase AdamMemory(const MemoryModel& m, const AdamOptions& o) {
   const double pixels = Drawn(m, o.batch);
   MemoryPhase p{"Adam step", {}};
-  p.items.push_back(Records(m, "--adam-batch " + Paths(int(pixels), o.spp, "--adam-spp", o.deriv_spp, "--adam-deriv-spp"),
-                            2.0 * pixels, 0.5 * (double(o.spp) + o.deriv_spp), std::max(o.spp, o.deriv_spp)));
+  p.items.push_back(
+      SolverRecords(m, "--adam-batch", pixels, o.spp, "--adam-spp", o.deriv_spp, "--adam-deriv-spp"));
   p.items.push_back({"the pixel sampler and the batch", m.covered * sizeof(PixelRef) + pixels * kAdamPixelBytes});
   // Steps until the time budget: at most one every millisecond or so; count a
   // long run's history (600 s at 10 steps a second).
