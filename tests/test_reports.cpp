@@ -325,9 +325,26 @@ TEST_F(CompareSeedsReport, EverySeedIsRunAndTheHeadlineIsTheMedianAtAdamsMedianF
   ExpectSelfContained(Out() / "report.html");
   ExpectNoTemporaryFiles(Out());
   const std::string html = ReadText(Out() / "report.html");
-  for (const char* part : {"LM, median", "Adam, median", "times sooner than Adam", "seed3/adam/result.json"}) {
+  for (const char* part : {"LM, median", "Adam, median", "seed3/adam/result.json"}) {
     EXPECT_NE(html.find(part), std::string::npos) << part;
   }
+  // Each headline is a speed-up, or says that Adam ended no better than the
+  // start (on the tiny scene its three steps may not move the parameters closer).
+  for (const char* key : {"lm_speedup", "lm_speedup_param_error"}) {
+    const json& h = j[key];
+    bool all_at_start = true;
+    for (const json& one : h["per_seed"]) {
+      all_at_start = all_at_start && one["lm_seconds"].is_number() && one["lm_seconds"].get<double>() == 0.0;
+      if (all_at_start) {
+        EXPECT_TRUE(one["speedup"].is_null()) << key;
+      }
+    }
+    EXPECT_EQ(h["at_start"].get<bool>(), all_at_start) << key;
+  }
+  EXPECT_EQ(html.find("times sooner than Adam") != std::string::npos,
+            !(j["lm_speedup"]["at_start"].get<bool>() && j["lm_speedup_param_error"]["at_start"].get<bool>()));
+  EXPECT_EQ(html.find("is no lower than the start's") != std::string::npos,
+            j["lm_speedup"]["at_start"].get<bool>() || j["lm_speedup_param_error"]["at_start"].get<bool>());
   EXPECT_GT(fs::file_size(Out() / "probe_loss.svg"), 0u);
 }
 

@@ -371,19 +371,19 @@ std::string IntroSection(const CompareOptions& o, const Comparison& c) {
        << XmlEscape(c.first() ? c.first()->runs.front().run.scene() : "-") << "</code>, seed(s) " << seeds
        << ", Adam for " << ShortNumber(o.time_budget) << " s, LM to its stopping rule."
        << (c.interrupted ? " <strong>Interrupted</strong>: what finished is shown." : "") << "</p>\n";
-  if (c.headline && c.initial_loss && c.headline->level >= *c.initial_loss) {
-    body << "<p><strong>Adam's median final probe loss (" << ShortNumber(c.headline->level)
-         << ") is no lower than the start's (" << ShortNumber(*c.initial_loss)
-         << ")</strong>: there is no time to compare at it.</p>\n";
-  } else if (c.headline) {
-    body << HeadlineSentence(*c.headline, "probe loss", int(c.headline->per_seed.size()));
-  }
-  if (c.headline_param && c.headline_param->at_start) {
-    body << "<p><strong>Adam's median final parameter RMS error (" << ShortNumber(c.headline_param->level)
-         << ") is no lower than the start's</strong>: there is no time to compare at it.</p>\n";
-  } else if (c.headline_param) {
-    body << HeadlineSentence(*c.headline_param, "parameter RMS error", int(c.headline_param->per_seed.size()));
-  }
+  // A headline at a level the start is already at (Adam ended no better
+  // than where it began) has no time to compare.
+  const auto headline = [&](const std::optional<Speedup>& h, const std::string& measure) {
+    if (!h) return;
+    if (h->at_start) {
+      body << "<p><strong>Adam's median final " << measure << " (" << ShortNumber(h->level)
+           << ") is no lower than the start's</strong>: there is no time to compare at it.</p>\n";
+    } else {
+      body << HeadlineSentence(*h, measure, int(h->per_seed.size()));
+    }
+  };
+  headline(c.headline, "probe loss");
+  headline(c.headline_param, "parameter RMS error");
   if (c.speedup) {
     body << "<p>On seed " << o.seeds.front() << " alone, at that run's own final Adam loss ("
          << ShortNumber(*c.adam_final_loss) << ", first reached after " << ShortNumber(*c.adam_time) << " s; LM after "
