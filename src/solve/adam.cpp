@@ -61,11 +61,12 @@ bool BatchGradient(const Experiment& e, const std::vector<PixelRef>& pixels, con
   FurParams<Jet10> xj;
   for (int i = 0; i < kNumFurParams; ++i) xj[i] = Jet10(x[i], i);
   const double n = double(pixels.size());
+  const std::vector<double> values = ReplayPixels(e, radiance, x);
+  const std::vector<Jet10> derivatives = ReplayPixels(e, derivative, xj);
   for (size_t j = 0; j < pixels.size(); ++j) {
-    if (Interrupted()) throw Interruption("step interrupted");
     const double s = exposure[pixels[j].view];
-    const double value = ReplayPath(*radiance[j], x, e.setup.config);
-    const Jet10 d = ReplayPath(*derivative[j], xj, e.setup.config);
+    const double value = values[j];
+    const Jet10& d = derivatives[j];
     const double r = pixels[j].target - s * value;
     const double term = r * r * RelativeWeight(pixels[j].level) / n;
     bool finite = std::isfinite(term) && std::isfinite(d.a);

@@ -96,6 +96,20 @@ using PathRecords = std::vector<std::shared_ptr<const PathRecord>>;
 PathRecords TracePixels(const Experiment& e, const std::vector<PixelRef>& pixels,
                         const FurParams<double>& p, int spp, uint64_t seed);
 
+// Each record's estimate at p (double, or a Jet for its derivatives), in
+// parallel: the solvers' replays at the tracing parameters are as much work
+// as a third of the trace and must not run on one core. Throws Interruption.
+template <typename T>
+std::vector<T> ReplayPixels(const Experiment& e, const PathRecords& records, const FurParams<T>& p) {
+  std::vector<T> out(records.size());
+  const BcsdfParams<T> prepared = PrepareBcsdfParams(p, e.setup.config);
+  ParallelForInterruptible(e, records.size(), [&](size_t j) {
+    out[j] = ReplayPath(*records[j], prepared);
+    return true;
+  }, "replay interrupted");
+  return out;
+}
+
 // A render with a non-finite pixel: reported with its coordinates, never
 // written or averaged over.
 class NonFiniteRender : public std::runtime_error {

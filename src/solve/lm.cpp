@@ -151,11 +151,8 @@ Subset DrawAndTrace(const Experiment& e, const LmOptions& o, int pixels, const P
   for (const SampledPixel& d : s.drawn) s.pixels.push_back(sampler.pixel(d.index));
   s.value_paths = TracePixels(e, s.pixels, x, o.spp, HashSeed(seed, {0x12, uint64_t(k)}));
   s.variation_paths = TracePixels(e, s.pixels, x, o.deriv_spp, HashSeed(seed, {0x13, uint64_t(k)}));
-  for (size_t j = 0; j < s.pixels.size(); ++j) {
-    if (Interrupted()) throw Interruption("subset interrupted");
-    s.value.push_back(ReplayPath(*s.value_paths[j], x, e.setup.config));
-    s.variation_at_x.push_back(ReplayPath(*s.variation_paths[j], x, e.setup.config));
-  }
+  s.value = ReplayPixels(e, s.value_paths, x);
+  s.variation_at_x = ReplayPixels(e, s.variation_paths, x);
   return s;
 }
 
