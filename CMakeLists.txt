@@ -54,6 +54,19 @@ function(hairceres_precompile target)
   endif()
 endfunction()
 
+# Unity builds of the CLI and the test binary, whose files each spend most of
+# their time parsing CLI11, gtest, Ceres and nlohmann/json: batches of 7 files
+# share that work. A fresh Release build with -j2 on the 2-core machine
+# (2026-12-17, one run each): 408 s file by file, 295 s with these unity
+# builds. -DHAIRCERES_UNITY=OFF builds file by file (quicker to rebuild after
+# editing one test).
+option(HAIRCERES_UNITY "Unity builds of the CLI and the tests" ON)
+function(hairceres_unity target)
+  if(HAIRCERES_UNITY)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 7)
+  endif()
+endfunction()
+
 add_subdirectory(render)
 add_subdirectory(cost)
 add_subdirectory(src)

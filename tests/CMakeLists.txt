@@ -42,6 +42,7 @@ target_compile_definitions(hairceres_tests PRIVATE
 # The e2e tests spawn the CLI (and the photo maker).
 add_dependencies(hairceres_tests hairceres hairceres_make_photo)
 hairceres_precompile(hairceres_tests <gtest/gtest.h>)
+hairceres_unity(hairceres_tests)
 include(GoogleTest)
 
 # hairceres_test_group(NAME LABELS label... TIMEOUT seconds FILTER gtest-filter [COST seconds]

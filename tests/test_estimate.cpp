@@ -25,7 +25,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::string kTinyScene = std::string(HAIRCERES_SOURCE_DIR) + "/tests/scenes/tiny.json";
+using testing::kTinyScene;
 
 class EstimateTest : public testing::TempDirTest {
  protected:

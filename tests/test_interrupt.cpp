@@ -26,7 +26,7 @@ using testing::Listing;
 using testing::ReadText;
 using testing::TinyScene;
 
-constexpr int kInterrupted = 130;
+using testing::kInterrupted;
 
 class Interrupt : public testing::TinySceneCliTest {
  protected:

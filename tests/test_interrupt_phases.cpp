@@ -37,10 +37,10 @@ using testing::CommandResult;
 using testing::Listing;
 using testing::ReadText;
 
-constexpr int kInterrupted = 130;
+using testing::kInterrupted;
 constexpr double kExitBound = 2.0;  // seconds from the signal (the goal)
 
-const std::string kTinyScene = std::string(HAIRCERES_SOURCE_DIR) + "/tests/scenes/tiny.json";
+using testing::kTinyScene;
 
 // A moment of a phase: `delay` seconds after `marker` appeared on stderr.
 struct Moment {

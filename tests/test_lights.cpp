@@ -10,6 +10,7 @@
 #include <limits>
 #include <vector>
 
+#include "render/bcsdf_math.h"
 #include "render/lights.h"
 #include "render/scene.h"
 #include "render/rng.h"
@@ -17,7 +18,6 @@
 namespace hairceres {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr int kSamples = 400000;
 

@@ -34,6 +34,7 @@
 #include <vector>
 
 #include "ceres/jet.h"
+#include "render/bcsdf_math.h"
 #include "render/cubic_bspline.h"
 #include "render/medulla_profiles.h"
 #include "render/medulla_walk.h"
@@ -41,7 +42,6 @@
 namespace hairceres {
 namespace {
 
-constexpr double kPi = M_PI;
 
 // Uniform doubles from a fixed-seed engine (std:: distributions differ across
 // standard libraries, the engine does not).

@@ -124,7 +124,7 @@ TEST(PixelSamplerSubset, MoreThanThePoolUsesEachPixelOnce) {
   }
 }
 
-const std::string kTinyScene = std::string(HAIRCERES_SOURCE_DIR) + "/tests/scenes/tiny.json";
+using testing::kTinyScene;
 
 // The CLI on the tiny scene, its peak resident memory measured by wait4.
 class MemoryCli : public testing::TinySceneCliTest {

@@ -32,7 +32,7 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 using testing::ReadText;
 
-const std::string kTinyScene = std::string(HAIRCERES_SOURCE_DIR) + "/tests/scenes/tiny.json";
+using testing::kTinyScene;
 
 // Free: eta, kappa, sigma_c_a (the tiny scene's best determined); started
 // away from the truth.

@@ -25,7 +25,6 @@ namespace {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
-constexpr double kPi = 3.14159265358979323846;
 const char* const kSource = "scenes/x.json";
 
 json ValidScene() {

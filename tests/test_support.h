@@ -30,6 +30,11 @@
 
 namespace hairceres::testing {
 
+// The scene file tests/scenes/tiny.json.
+inline const std::string kTinyScene = std::string(HAIRCERES_SOURCE_DIR) + "/tests/scenes/tiny.json";
+// The CLI's exit status when interrupted (128 + SIGINT).
+inline constexpr int kInterrupted = 130;
+
 // The project's generator (render/rng.h): fixed seeds, same stream everywhere.
 using TestRng = Rng;
 
