@@ -42,6 +42,9 @@ for key in ("lm_speedup", "lm_speedup_param_error"):
     if not h:
         print(f"{key}: null")
         continue
+    if h.get("median") is None:  # at_start: the start is already at that level
+        print(f"{key}: level {h['level']:.5f}, null (at_start {h.get('at_start')})")
+        continue
     per = ", ".join(f"seed {p['seed']}: {ratio(p)}" for p in h["per_seed"])
     print(f"{key}: level {h['level']:.5f}, median {'>' if h['lower_bound'] else ''}{h['median']:.1f} ({per})")
 probe = c["probe"]
