@@ -42,7 +42,6 @@
 namespace hairceres {
 namespace {
 
-
 // Uniform doubles from a fixed-seed engine (std:: distributions differ across
 // standard libraries, the engine does not).
 class Uniforms {

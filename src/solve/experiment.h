@@ -96,9 +96,9 @@ using PathRecords = std::vector<std::shared_ptr<const PathRecord>>;
 PathRecords TracePixels(const Experiment& e, const std::vector<PixelRef>& pixels,
                         const FurParams<double>& p, int spp, uint64_t seed);
 
-// Each record's estimate at p (double, or a Jet for its derivatives), in
-// parallel: the solvers' replays at the tracing parameters are as much work
-// as a third of the trace and must not run on one core. Throws Interruption.
+// Each record's estimate at p (double, or a Jet for its derivatives), on the
+// experiment's threads, the BCSDF's parameters prepared once. Throws
+// Interruption.
 template <typename T>
 std::vector<T> ReplayPixels(const Experiment& e, const PathRecords& records, const FurParams<T>& p) {
   std::vector<T> out(records.size());

@@ -38,7 +38,7 @@ std::vector<double> ProbeLosses(const Experiment& e, const std::vector<Solution>
     targets.push_back(pixels.back().target);
   }
   const double covered_fraction = double(e.pool.size()) / double(e.NumPixels());
-  std::vector<double> losses, first, second;
+  std::vector<double> losses;
   // compare's and sweep's probes of a few hundred estimates take minutes.
   std::function<void(double)> progress;
   if (points.size() > 1) progress = PercentProgress("probe (" + std::to_string(points.size()) + " estimates)", 5);
@@ -48,8 +48,7 @@ std::vector<double> ProbeLosses(const Experiment& e, const std::vector<Solution>
     const Exposures exposure = point.exposure.empty() ? e.StartExposures() : point.exposure;
     const PathRecords a = TracePixels(e, pixels, p, probe.spp, HashSeed(probe.seed, {0x42}));
     const PathRecords b = TracePixels(e, pixels, p, probe.spp, HashSeed(probe.seed, {0x43}));
-    first = ReplayPixels(e, a, p);
-    second = ReplayPixels(e, b, p);
+    std::vector<double> first = ReplayPixels(e, a, p), second = ReplayPixels(e, b, p);
     for (size_t j = 0; j < pixels.size(); ++j) {
       first[j] *= exposure[pixels[j].view];
       second[j] *= exposure[pixels[j].view];
