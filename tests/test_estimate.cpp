@@ -342,6 +342,42 @@ TEST_F(EstimateTest, LmWithoutTheLineSearchLowersTheErrorAndRecordsItsSettings) 
   EXPECT_EQ(r["settings"]["lm_initial_radius"], 10.0);
 }
 
+// --lm-starts: from a start far off in eta (1.95, truth 1.2; the tiny scene's
+// highlights change most with it), the global phase goes on from the start
+// whose end the probe judges best, which is not the far one when the box's
+// centre (eta 1.505) is among the starts; the note lists every start's probe
+// loss, the history holds the chosen track only, and the estimate ends closer
+// than LM from the far start alone with the same outer iterations.
+TEST_F(EstimateTest, GlobalPhaseGoesOnFromTheStartWhoseEndTheProbeJudgesBest) {
+  const FurParams<double> init = TruthExcept({{kEta, 1.95}});
+  const std::string common = "--solver lm --fix " + FixAllBut({kEta}) +
+                             " --lm-outer 5 --lm-settle-window 0 --lm-pixels 60 --lm-spp 32 --lm-deriv-spp 16";
+  const nlohmann::json r = Estimate("starts", init, common + " --lm-starts 3 --lm-explore-outer 2");
+  EXPECT_EQ(r["settings"]["lm_starts"], 3);
+  EXPECT_EQ(r["settings"]["lm_explore_outer"], 2);
+  std::string note;
+  for (const auto& n : r["notes"]) {
+    if (n.get<std::string>().find("starts' probe losses") != std::string::npos) note = n.get<std::string>();
+  }
+  ASSERT_FALSE(note.empty()) << r["notes"].dump();
+  std::vector<double> losses;
+  for (int i = 1; i <= 3; ++i) {
+    const size_t at = note.find(" " + std::to_string(i) + ": ");
+    ASSERT_NE(at, std::string::npos) << note;
+    losses.push_back(std::stod(note.substr(at + 4)));
+  }
+  const size_t chosen_at = note.find("going on from start ");
+  ASSERT_NE(chosen_at, std::string::npos) << note;
+  const int chosen = std::stoi(note.substr(chosen_at + 20));
+  EXPECT_EQ(chosen, 1 + int(std::min_element(losses.begin(), losses.end()) - losses.begin())) << note;
+  EXPECT_NE(chosen, 1) << note;
+  EXPECT_EQ(History(dir_ / "starts" / "history.csv").size(), 5u);
+
+  const nlohmann::json alone = Estimate("one_start", init, common);
+  const double truth = SeedTruth()[kEta];
+  EXPECT_LT(std::abs(Params(r["params"])[kEta] - truth), std::abs(Params(alone["params"])[kEta] - truth));
+}
+
 // --lm-start-pixels: the first subset has that many pixels, later ones grow
 // (never shrink) as the norm test asks, up to --lm-pixels; -v logs each
 // subset's size and gradient noise.

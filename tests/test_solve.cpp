@@ -80,6 +80,28 @@ TEST(TailAverage, MeansTheLastThirdAndKeepsFixedParameters) {
   EXPECT_EQ(TailAverage(outside, init, {})[kAlpha], kFurParamBounds[kAlpha].upper);
 }
 
+TEST(LmStarts, TheStartTheCentreThenRandomPointsInsideTheBoundsWithFixedParametersKept) {
+  const FurParams<double> init = SeedInitial();
+  const std::vector<FurParams<double>> starts = LmStarts(init, {kG}, 5, 7);
+  ASSERT_EQ(starts.size(), 5u);
+  EXPECT_EQ(starts[0].v, init.v);
+  for (int i = 0; i < kNumFurParams; ++i) {
+    const ParamBounds& b = kFurParamBounds[i];
+    if (i != kG) EXPECT_DOUBLE_EQ(starts[1][i], 0.5 * (b.lower + b.upper));
+    for (const FurParams<double>& s : starts) {
+      EXPECT_GE(s[i], b.lower);
+      EXPECT_LE(s[i], b.upper);
+    }
+  }
+  for (const FurParams<double>& s : starts) EXPECT_EQ(s[kG], init[kG]);
+  // The random ones differ from each other and from the start, and repeat for a seed.
+  EXPECT_NE(starts[2][kAlpha], starts[3][kAlpha]);
+  EXPECT_NE(starts[2][kEta], init[kEta]);
+  EXPECT_EQ(LmStarts(init, {kG}, 5, 7)[4].v, starts[4].v);
+  EXPECT_NE(LmStarts(init, {kG}, 5, 8)[4].v, starts[4].v);
+  EXPECT_EQ(LmStarts(init, {}, 1, 7).size(), 1u);
+}
+
 // The ten parameters as Adam's vector, with their bounds.
 std::vector<AdamBounds> FurBounds() {
   std::vector<AdamBounds> bounds;

@@ -19,6 +19,18 @@ bool IsFixed(const std::vector<int>& fixed, int i) {
   return std::find(fixed.begin(), fixed.end(), i) != fixed.end();
 }
 
+FurParams<double> BoundsCentre() {
+  FurParams<double> centre;
+  for (int i = 0; i < kNumFurParams; ++i) centre[i] = 0.5 * (kFurParamBounds[i].lower + kFurParamBounds[i].upper);
+  return centre;
+}
+
+FurParams<double> UniformInBounds(Rng& rng) {
+  FurParams<double> p;
+  for (int i = 0; i < kNumFurParams; ++i) p[i] = rng.Uniform(kFurParamBounds[i].lower, kFurParamBounds[i].upper);
+  return p;
+}
+
 std::vector<int> FreeParameters(const std::vector<int>& fixed) {
   std::vector<int> free;
   for (int i = 0; i < kNumFurParams; ++i) {

@@ -82,6 +82,11 @@ void AddLmFlags(CLI::App& app, LmOptions* o) {
   app.add_option("--lm-settle-tolerance", o->settle_tolerance,
                  "LM: that agreement, as a fraction of each parameter's range")
       ->check(CLI::PositiveNumber);
+  app.add_option("--lm-starts", o->starts,
+                 "LM: starts of the global phase (the given start, the box's centre, random points); 1: none")
+      ->check(CLI::Range(1, 64));
+  app.add_option("--lm-explore-outer", o->explore_outer, "LM: outer iterations from each start of the global phase")
+      ->check(CLI::Range(1, 1000));
   AddEnumOption(app, "--lm-sampling", &o->sampling, SamplingNames(), "LM pixel sampling: uniform (default) or balanced");
 }
 

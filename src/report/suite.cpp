@@ -253,10 +253,7 @@ std::vector<SuiteTruth> DrawSuiteTruths(int count, Rng& rng) {
 }
 
 FurParams<double> SuiteStart(const std::string& name) {
-  if (name == "seed") return SeedInitial();
-  FurParams<double> centre;
-  for (int i = 0; i < kNumFurParams; ++i) centre[i] = 0.5 * (kFurParamBounds[i].lower + kFurParamBounds[i].upper);
-  return centre;
+  return name == "seed" ? SeedInitial() : BoundsCentre();
 }
 
 std::optional<bool> SuitePass(Verdict verdict, double error_percent, bool reported_undetermined) {

@@ -86,6 +86,8 @@ nlohmann::json SettingsJson(const EstimateOptions& o, const Experiment& e) {
           {"lm_settle_tolerance", o.lm.settle_tolerance},
           {"lm_max_outer", o.lm.max_outer},
           {"lm_sampling", std::string(PixelSamplingName(o.lm.sampling))},
+          {"lm_starts", o.lm.starts},
+          {"lm_explore_outer", o.lm.explore_outer},
           {"defensive_sampling", o.experiment.defensive_fraction},
           {"adam_batch", o.adam.batch},
           {"adam_spp", o.adam.spp},

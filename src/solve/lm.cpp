@@ -13,6 +13,7 @@
 #include "cost/parameter_block.h"
 #include "cost/pixel_residual.h"
 #include "solve/interrupt.h"
+#include "solve/probe.h"
 #include "solve/stopwatch.h"
 
 namespace hairceres {
@@ -259,45 +260,136 @@ Exposures TailAverageExposures(const std::vector<Exposures>& iterates, const Exp
   return mean;
 }
 
+namespace {
+
+// One chain of outer iterations from a start.
+struct LmTrack {
+  FurParams<double> x;
+  Exposures exposure;
+  int pixels = 0;
+  std::vector<FurParams<double>> iterates;
+  std::vector<Exposures> exposure_iterates;
+  std::vector<HistoryRow> history;
+  bool settled = false;
+};
+
+LmTrack StartTrack(const Experiment& e, const LmOptions& o, const FurParams<double>& start) {
+  LmTrack t;
+  t.x = start;
+  t.exposure = e.StartExposures();
+  t.pixels = o.start_pixels > 0 ? std::min(o.start_pixels, o.pixels) : o.pixels;
+  return t;
+}
+
+// Runs up to `count` outer iterations of the track; *k numbers every outer
+// iteration of the solve (its seeds). False once interrupted or out of time.
+bool AdvanceTrack(const Experiment& e, const LmOptions& o, const PixelSampler& sampler, Rng& rng, uint64_t seed,
+                  int count, const char* label, const Stopwatch& clock, double time_budget, int* k, LmTrack* t,
+                  std::vector<std::string>* notes) {
+  for (int n = 0; n < count && !t->settled; ++n) {
+    if (Interrupted() || (time_budget > 0.0 && clock.Seconds() > time_budget)) return false;
+    LmOuterStep step;
+    try {
+      step = LmOuterIteration(e, o, t->pixels, sampler, rng, seed, *k, t->x, t->exposure, notes);
+    } catch (const Interruption&) {
+      return false;  // the iteration is incomplete: the estimate is that of the finished ones
+    }
+    t->history.push_back({clock.Seconds(), step.loss, t->x, step.exposure});
+    PrintProgress(label, (*k)++, step.loss, clock.Seconds());
+    if (!step.finite) continue;
+    if (t->pixels < o.pixels) {
+      t->pixels = SubsetGrowth(t->pixels, step.gradient_noise, o.pixels);
+      VLOG(1) << "next subset: " << t->pixels << " pixels";
+    }
+    t->x = step.step;
+    t->exposure = step.exposure;
+    t->iterates.push_back(t->x);
+    t->exposure_iterates.push_back(t->exposure);
+    if (TailHasSettled(t->iterates, e.fixed, o.settle_window, o.settle_tolerance)) {
+      AddNote(notes, "settled after " + std::to_string(*k) + " outer iterations");
+      t->settled = true;
+    }
+  }
+  return true;
+}
+
+std::string DescribeStart(const FurParams<double>& p) {
+  std::string s;
+  for (int i = 0; i < kNumFurParams; ++i) s += (i ? " " : "") + std::string(kFurParamNames[i]) + " " + std::to_string(p[i]);
+  return s;
+}
+
+// The global phase: `explore_outer` outer iterations from each of LmStarts,
+// then the track whose end has the lowest probe loss (common pixels and path
+// seeds for every end, so their differences carry little noise) is the one
+// LM goes on with. Its rows before the choice are stamped with the time of
+// the choice: only then is it the solver's estimate.
+LmTrack ExploreStarts(const Experiment& e, const LmOptions& o, const PixelSampler& sampler, Rng& rng, uint64_t seed,
+                      const Stopwatch& clock, double time_budget, int* k, SolveResult* result) {
+  const std::vector<FurParams<double>> starts = LmStarts(e.init, e.fixed, o.starts, seed);
+  std::vector<LmTrack> tracks;
+  std::vector<Solution> ends;
+  for (size_t i = 0; i < starts.size(); ++i) {
+    LmTrack t = StartTrack(e, o, starts[i]);
+    const std::string label = "lm start " + std::to_string(i + 1);
+    const bool finished = AdvanceTrack(e, o, sampler, rng, seed, o.explore_outer, label.c_str(), clock, time_budget,
+                                       k, &t, &result->notes);
+    if (!t.iterates.empty()) {
+      tracks.push_back(std::move(t));
+      ends.push_back({tracks.back().x, tracks.back().exposure});
+    }
+    if (!finished) break;
+  }
+  if (tracks.empty()) return StartTrack(e, o, e.init);
+  std::vector<double> losses(tracks.size(), 0.0);
+  if (tracks.size() > 1 && !Interrupted()) {
+    try {
+      losses = ProbeLosses(e, ends, {o.explore_probe_pixels, o.explore_probe_spp, HashSeed(seed, {0x14})});
+    } catch (const Interruption&) {
+    }
+  }
+  size_t best = 0;
+  std::string summary = "starts' probe losses after " + std::to_string(o.explore_outer) + " outer iterations:";
+  for (size_t i = 0; i < tracks.size(); ++i) {
+    summary += " " + std::to_string(i + 1) + ": " + std::to_string(losses[i]);
+    if (std::isfinite(losses[i]) && !(losses[i] >= losses[best])) best = i;
+  }
+  AddNote(&result->notes, summary + "; going on from start " + std::to_string(best + 1) + " (" +
+                              DescribeStart(starts[best]) + ")");
+  for (HistoryRow& row : tracks[best].history) row.seconds = clock.Seconds();
+  return std::move(tracks[best]);
+}
+
+}  // namespace
+
+std::vector<FurParams<double>> LmStarts(const FurParams<double>& init, const std::vector<int>& fixed, int count,
+                                        uint64_t seed) {
+  CHECK_GE(count, 1);
+  std::vector<FurParams<double>> starts = {init};
+  Rng rng(HashSeed(seed, {0x15}));
+  for (int i = 1; i < count; ++i) {
+    FurParams<double> p = i == 1 ? BoundsCentre() : UniformInBounds(rng);
+    for (int f : fixed) p[f] = init[f];
+    starts.push_back(p);
+  }
+  return starts;
+}
+
 SolveResult SolveLm(const Experiment& e, const LmOptions& o, uint64_t seed, double time_budget) {
   SolveResult result;
   const Stopwatch clock;
   const PixelSampler sampler(e.pool, o.sampling);
   Rng rng(HashSeed(seed, {0x11}));
-  FurParams<double> x = e.init;
-  Exposures exposure = e.StartExposures();
-  std::vector<FurParams<double>> iterates;
-  std::vector<Exposures> exposure_iterates;
-  int pixels = o.start_pixels > 0 ? std::min(o.start_pixels, o.pixels) : o.pixels;
-  for (int k = 0; k < o.max_outer; ++k) {
-    if (Interrupted()) break;
-    if (time_budget > 0.0 && clock.Seconds() > time_budget) break;
-    LmOuterStep step;
-    try {
-      step = LmOuterIteration(e, o, pixels, sampler, rng, seed, k, x, exposure, &result.notes);
-    } catch (const Interruption&) {
-      break;  // the iteration is incomplete: the estimate is that of the finished ones
-    }
-    result.history.push_back({clock.Seconds(), step.loss, x, step.exposure});
-    PrintProgress("lm", k, step.loss, clock.Seconds());
-    if (!step.finite) continue;
-    if (pixels < o.pixels) {
-      pixels = SubsetGrowth(pixels, step.gradient_noise, o.pixels);
-      VLOG(1) << "next subset: " << pixels << " pixels";
-    }
-    x = step.step;
-    exposure = step.exposure;
-    iterates.push_back(x);
-    exposure_iterates.push_back(exposure);
-    ++result.iterations;
-    if (TailHasSettled(iterates, e.fixed, o.settle_window, o.settle_tolerance)) {
-      AddNote(&result.notes, "settled after " + std::to_string(k + 1) + " outer iterations");
-      break;
-    }
-  }
+  int k = 0;
+  LmTrack track = o.starts > 1 ? ExploreStarts(e, o, sampler, rng, seed, clock, time_budget, &k, &result)
+                               : StartTrack(e, o, e.init);
+  AdvanceTrack(e, o, sampler, rng, seed, o.max_outer - int(track.iterates.size()), "lm", clock, time_budget, &k,
+               &track, &result.notes);
+  result.history = std::move(track.history);
+  result.iterations = int(track.iterates.size());
   result.interrupted = Interrupted();
-  result.params = TailAverage(iterates, e.init, e.fixed);
-  result.exposure = TailAverageExposures(exposure_iterates, e.StartExposures());
+  result.params = TailAverage(track.iterates, e.init, e.fixed);
+  result.exposure = TailAverageExposures(track.exposure_iterates, e.StartExposures());
   result.wall_seconds = clock.Seconds();
   return result;
 }

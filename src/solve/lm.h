@@ -29,6 +29,12 @@ namespace hairceres {
 
 SolveResult SolveLm(const Experiment& e, const LmOptions& options, uint64_t seed, double time_budget);
 
+// The `count` starts of the global phase (LmOptions::starts): `init`, the
+// centre of the box, then points drawn uniformly inside the bounds from
+// `seed`; the `fixed` parameters keep init's values.
+std::vector<FurParams<double>> LmStarts(const FurParams<double>& init, const std::vector<int>& fixed, int count,
+                                        uint64_t seed);
+
 // One outer iteration k from x (and the views' exposures): draws a subset of
 // `pixels` from `sampler` with `rng`, traces, solves. `step` is x when no step was
 // taken. The first iteration (k = 0) starts each fitted exposure from the

@@ -356,6 +356,8 @@ void AddEstimateMemory(const MemoryModel& m, const EstimateOptions& o, MemoryEst
     est->phases.push_back(AdamMemory(m, o.adam));
   } else {
     est->phases.push_back(LmMemory(m, o.lm));
+    // The global phase's judge (--lm-starts).
+    if (o.lm.starts > 1) est->phases.push_back(ProbeMemory(m, {o.lm.explore_probe_pixels, o.lm.explore_probe_spp}));
   }
   const EvaluationOptions& ev = o.evaluation;
   if (ev.render_initial) {

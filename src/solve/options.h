@@ -56,6 +56,14 @@ struct LmOptions {
   int settle_window = 6;       // stopping rule (TailHasSettled); 0: never
   double settle_tolerance = 0.005;
   PixelSampling sampling = PixelSampling::kUniform;
+  // > 1: a global phase first. `explore_outer` outer iterations from each of
+  // `starts` starts (LmStarts in solve/lm.h), judged by a probe of
+  // `explore_probe_pixels` pixels x 2 x `explore_probe_spp` paths; LM goes on
+  // from the best.
+  int starts = 1;
+  int explore_outer = 4;
+  int explore_probe_pixels = 512;
+  int explore_probe_spp = 128;
 };
 
 // Adam as the paper ran it (src/solve/adam.h).

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "render/fur_params.h"
+#include "render/rng.h"
 
 namespace hairceres {
 
@@ -36,6 +37,11 @@ inline constexpr std::array<ParamBounds, kNumFurParams> kFurParamBounds = {{
 
 inline constexpr std::array<std::string_view, kNumFurParams> kFurParamUnits = {
     "deg", "deg", "deg", "", "", "", "1/radius", "1/radius", "1/radius", ""};
+
+// The centre of the bounds' box.
+FurParams<double> BoundsCentre();
+// A point drawn uniformly inside the bounds.
+FurParams<double> UniformInBounds(Rng& rng);
 
 // Whether parameter i is among `fixed` (indices, in any order).
 bool IsFixed(const std::vector<int>& fixed, int i);
