@@ -62,8 +62,8 @@ struct LmOptions {
   // from the best.
   int starts = 1;
   int explore_outer = 4;
-  int explore_probe_pixels = 512;
-  int explore_probe_spp = 128;
+  int explore_probe_pixels = 2048;  // the probe's (solve/probe.h): 512 x 128 misjudged the seed truth
+  int explore_probe_spp = 256;
 };
 
 // Adam as the paper ran it (src/solve/adam.h).
