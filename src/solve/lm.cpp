@@ -313,12 +313,6 @@ bool AdvanceTrack(const Experiment& e, const LmOptions& o, const PixelSampler& s
   return true;
 }
 
-std::string DescribeStart(const FurParams<double>& p) {
-  std::string s;
-  for (int i = 0; i < kNumFurParams; ++i) s += (i ? " " : "") + std::string(kFurParamNames[i]) + " " + std::to_string(p[i]);
-  return s;
-}
-
 // The global phase: `explore_outer` outer iterations from each of LmStarts,
 // then the track whose end has the lowest probe loss (common pixels and path
 // seeds for every end, so their differences carry little noise) is the one
@@ -327,35 +321,44 @@ std::string DescribeStart(const FurParams<double>& p) {
 LmTrack ExploreStarts(const Experiment& e, const LmOptions& o, const PixelSampler& sampler, Rng& rng, uint64_t seed,
                       const Stopwatch& clock, double time_budget, int* k, SolveResult* result) {
   const std::vector<FurParams<double>> starts = LmStarts(e.init, e.fixed, o.starts, seed);
-  std::vector<LmTrack> tracks;
-  std::vector<Solution> ends;
+  std::vector<LmTrack> tracks;  // tracks[i] from starts[i]
   for (size_t i = 0; i < starts.size(); ++i) {
-    LmTrack t = StartTrack(e, o, starts[i]);
+    tracks.push_back(StartTrack(e, o, starts[i]));
     const std::string label = "lm start " + std::to_string(i + 1);
-    const bool finished = AdvanceTrack(e, o, sampler, rng, seed, o.explore_outer, label.c_str(), clock, time_budget,
-                                       k, &t, &result->notes);
-    if (!t.iterates.empty()) {
-      tracks.push_back(std::move(t));
-      ends.push_back({tracks.back().x, tracks.back().exposure});
+    if (!AdvanceTrack(e, o, sampler, rng, seed, o.explore_outer, label.c_str(), clock, time_budget, k, &tracks[i],
+                      &result->notes)) {
+      break;
     }
-    if (!finished) break;
   }
-  if (tracks.empty()) return StartTrack(e, o, e.init);
-  std::vector<double> losses(tracks.size(), 0.0);
-  if (tracks.size() > 1 && !Interrupted()) {
+  // Only tracks with a finished step are judged.
+  std::vector<size_t> judged;
+  std::vector<Solution> ends;
+  for (size_t i = 0; i < tracks.size(); ++i) {
+    if (tracks[i].iterates.empty()) continue;
+    judged.push_back(i);
+    ends.push_back({tracks[i].x, tracks[i].exposure});
+  }
+  if (judged.empty()) return StartTrack(e, o, e.init);
+  std::vector<double> losses(tracks.size(), std::numeric_limits<double>::quiet_NaN());
+  bool probed = false;
+  if (judged.size() > 1 && !Interrupted()) {
     try {
-      losses = ProbeLosses(e, ends, {o.explore_probe_pixels, o.explore_probe_spp, HashSeed(seed, {0x14})});
+      const std::vector<double> l =
+          ProbeLosses(e, ends, {o.explore_probe_pixels, o.explore_probe_spp, HashSeed(seed, {0x14})});
+      for (size_t j = 0; j < judged.size(); ++j) losses[judged[j]] = l[j];
+      probed = true;
     } catch (const Interruption&) {
     }
   }
-  size_t best = 0;
+  size_t best = judged.front();
   std::string summary = "starts' probe losses after " + std::to_string(o.explore_outer) + " outer iterations:";
   for (size_t i = 0; i < tracks.size(); ++i) {
     summary += " " + std::to_string(i + 1) + ": " + std::to_string(losses[i]);
     if (std::isfinite(losses[i]) && !(losses[i] >= losses[best])) best = i;
   }
-  AddNote(&result->notes, summary + "; going on from start " + std::to_string(best + 1) + " (" +
-                              DescribeStart(starts[best]) + ")");
+  if (!probed) summary = "the starts were not judged (interrupted, out of time or a single finished track)";
+  AddNote(&result->notes, summary + "; going on from start " + std::to_string(best + 1) + " " +
+                              FurParamsToJson(starts[best]).dump());
   for (HistoryRow& row : tracks[best].history) row.seconds = clock.Seconds();
   return std::move(tracks[best]);
 }
