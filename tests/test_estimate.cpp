@@ -273,6 +273,11 @@ TEST_F(EstimateTest, ResultJsonHasTheDocumentedSchema) {
     ASSERT_TRUE(r["verdict"][name].is_string()) << name;
     ASSERT_TRUE(VerdictFromName(r["verdict"][name].get<std::string>())) << name;
     if (r["verdict"][name] != "fixed" && r["uncertainty"][name].is_null()) undetermined.push_back(name);
+    ASSERT_TRUE(r["verdict_resolved"][name].is_boolean()) << name;
+    // A resolved "undetermined" verdict is reported undetermined.
+    if (r["verdict"][name] == "undetermined" && r["verdict_resolved"][name] == true) {
+      EXPECT_TRUE(r["uncertainty"][name].is_null()) << name;
+    }
   }
   EXPECT_EQ(r["undetermined"], nlohmann::json(undetermined));
   EXPECT_TRUE(r["image_rel_mse"].is_number());

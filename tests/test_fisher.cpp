@@ -1,8 +1,10 @@
 // The Fisher information's linear algebra on hand-made matrices (bounds,
-// verdicts, a singular one, an exposure marginalised out), and on the tiny
+// verdicts, a singular one, an exposure marginalised out, the box's prior,
+// the jackknife of the bound's own noise), and on the tiny
 // scene: the bound against the scatter of many independent estimates.
 #include <cmath>
 #include <fstream>
+#include <random>
 
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
@@ -31,7 +33,7 @@ TEST(FisherBounds, DiagonalInformationGivesOneOverItsRoot) {
   d[kEta] = 1.0 / (0.05 * 0.05);
   d[kKappa] = 1.0 / (0.2 * 0.2);
   const Eigen::MatrixXd f = Diagonal(d);
-  const FisherBounds b = SandwichBounds(f, f, {kG});
+  const FisherBounds b = SandwichBounds(f, f, {kG}, 0.0);
   EXPECT_NEAR(*b.percent[kAlpha], 1.0, 1e-9);
   EXPECT_NEAR(*b.sd[kAlpha], 0.01 * kFurParamBounds[kAlpha].range(), 1e-9);
   EXPECT_NEAR(*b.percent[kEta], 5.0, 1e-9);
@@ -69,13 +71,13 @@ TEST(FisherBounds, CorrelationWidensTheMarginalBound) {
   Eigen::MatrixXd f = Diagonal(d);
   const double rho = 0.96;
   f(kAlpha, kBetaM) = f(kBetaM, kAlpha) = rho * 100.0;
-  const FisherBounds b = SandwichBounds(f, f, {});
+  const FisherBounds b = SandwichBounds(f, f, {}, 0.0);
   EXPECT_NEAR(*b.percent[kAlpha], 10.0 / std::sqrt(1.0 - rho * rho), 1e-9);
   EXPECT_NEAR(*b.eigen.front().bound_percent, 10.0 / std::sqrt(1.0 - rho), 1e-9);
   EXPECT_NEAR(std::abs(b.eigen.front().vector[kAlpha]), std::sqrt(0.5), 1e-9);
 }
 
-TEST(FisherBounds, SingularInformationHasNoBoundWhereItIsBlind) {
+TEST(FisherBounds, WithoutThePriorSingularInformationHasNoBoundWhereItIsBlind) {
   // kappa and sigma_m_s enter only through their sum: that direction is
   // determined, their difference not at all.
   std::array<double, kNumFurParams> d;
@@ -83,7 +85,7 @@ TEST(FisherBounds, SingularInformationHasNoBoundWhereItIsBlind) {
   d[kKappa] = d[kSigmaMS] = 1e4;
   Eigen::MatrixXd f = Diagonal(d);
   f(kKappa, kSigmaMS) = f(kSigmaMS, kKappa) = 1e4;
-  const FisherBounds b = SandwichBounds(f, f, {});
+  const FisherBounds b = SandwichBounds(f, f, {}, 0.0);
   EXPECT_TRUE(b.singular);
   EXPECT_FALSE(b.percent[kKappa]);
   EXPECT_FALSE(b.percent[kSigmaMS]);
@@ -94,7 +96,97 @@ TEST(FisherBounds, SingularInformationHasNoBoundWhereItIsBlind) {
   EXPECT_NEAR(std::abs(b.eigen.front().vector[kKappa]), std::sqrt(0.5), 1e-9);
   // A negative eigenvalue (the cross estimator's noise) is no information either.
   f(kKappa, kSigmaMS) = f(kSigmaMS, kKappa) = 1.01e4;
-  EXPECT_FALSE(SandwichBounds(f, f, {}).percent[kKappa]);
+  EXPECT_FALSE(SandwichBounds(f, f, {}, 0.0).percent[kKappa]);
+}
+
+TEST(FisherBounds, TheBoxBoundsABlindDirectionAndLeavesTheOthers) {
+  // The singular case above with the box's prior (van Trees, F + 12 I): the
+  // blind difference of kappa and sigma_m_s has the box's variance 1 / 12,
+  // their determined sum 1 / (2e4 + 12); each has half of each.
+  std::array<double, kNumFurParams> d;
+  d.fill(1e4);
+  Eigen::MatrixXd f = Diagonal(d);
+  f(kKappa, kSigmaMS) = f(kSigmaMS, kKappa) = 1e4;
+  const double p = kBoxPriorInformation;
+  const FisherBounds b = SandwichBounds(f, f, {});
+  EXPECT_TRUE(b.singular);
+  ASSERT_TRUE(b.percent[kKappa]);
+  EXPECT_NEAR(*b.percent[kKappa], 100.0 * std::sqrt(0.5 / p + 0.5 / (2e4 + p)), 1e-9);
+  EXPECT_NEAR(*b.percent[kSigmaMS], *b.percent[kKappa], 1e-9);
+  EXPECT_EQ(b.verdict[kKappa], Verdict::kUndetermined);
+  EXPECT_NEAR(*b.percent[kAlpha], 100.0 / std::sqrt(1e4 + p), 1e-9);
+  EXPECT_NEAR(*b.eigen.front().bound_percent, 100.0 / std::sqrt(p), 1e-9);
+  // Noise that makes the difference's eigenvalue negative is clipped to none.
+  f(kKappa, kSigmaMS) = f(kSigmaMS, kKappa) = 1.01e4;
+  const FisherBounds noisy = SandwichBounds(f, f, {});
+  EXPECT_NEAR(*noisy.percent[kKappa], 100.0 * std::sqrt(0.5 / p + 0.5 / (2.01e4 + p)), 1e-9);
+}
+
+TEST(FisherBounds, ThePriorOfAWellWeightedLossIsTheVanTreesBound) {
+  // Weights proportional to 1 / v: H = F / c and M = F / c^2 for any scale c,
+  // so the sandwich with the prior is (F + P)^-1 whatever c is.
+  std::mt19937 rng(5);
+  std::normal_distribution<double> normal;
+  Eigen::MatrixXd a(kNumFurParams, kNumFurParams);
+  for (int r = 0; r < kNumFurParams; ++r) {
+    for (int c = 0; c < kNumFurParams; ++c) a(r, c) = normal(rng);
+  }
+  const Eigen::MatrixXd f = a * a.transpose() * 50.0;
+  const Eigen::MatrixXd expected =
+      (f + kBoxPriorInformation * Eigen::MatrixXd::Identity(kNumFurParams, kNumFurParams)).inverse();
+  for (double c : {1.0, 0.01, 300.0}) {
+    const FisherBounds b = SandwichBounds(f / c, f / (c * c), {});
+    for (int i = 0; i < kNumFurParams; ++i) {
+      ASSERT_TRUE(b.percent[i]) << kFurParamNames[i];
+      EXPECT_NEAR(*b.percent[i] / (100.0 * std::sqrt(expected(i, i))), 1.0, 1e-8) << kFurParamNames[i] << " c " << c;
+    }
+  }
+}
+
+TEST(FisherBounds, TheJackknifeSdIsTheBoundsScatterOverIndependentSums) {
+  // 16 batches of information along alpha, each F / 16 times (1 + 0.4 z):
+  // over 2000 independent sets, the mean jackknife sd of the bound against
+  // the sd of the bound itself. Both are estimated: the tolerance is four
+  // times their combined standard error (the jackknife's own bias is of
+  // second order here, the bound nearly linear in the noise).
+  std::mt19937 rng(11);
+  std::normal_distribution<double> normal;
+  std::array<double, kNumFurParams> d;
+  d.fill(1e4);
+  const int sets = 2000;
+  std::vector<double> bounds, sds;
+  for (int s = 0; s < sets; ++s) {
+    std::vector<Eigen::MatrixXd> batch;
+    Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(kNumFurParams, kNumFurParams);
+    for (int k = 0; k < kFisherBatches; ++k) {
+      d[kAlpha] = 400.0 / kFisherBatches * (1.0 + 0.4 * normal(rng));
+      batch.push_back(Diagonal(d) / kFisherBatches);
+      batch.back()(kAlpha, kAlpha) = d[kAlpha];
+      sum += batch.back();
+    }
+    const FisherBounds b = JackknifedBounds(sum, sum, batch, batch, {});
+    ASSERT_TRUE(b.percent[kAlpha] && b.percent_sd[kAlpha]);
+    bounds.push_back(*b.percent[kAlpha]);
+    sds.push_back(*b.percent_sd[kAlpha]);
+    EXPECT_TRUE(b.resolved[kBetaM]);  // no noise: sd 0
+    EXPECT_NEAR(*b.percent_sd[kBetaM], 0.0, 1e-9);
+  }
+  const auto mean = [](const std::vector<double>& v) {
+    double m = 0.0;
+    for (double x : v) m += x / double(v.size());
+    return m;
+  };
+  const auto sd_of = [&](const std::vector<double>& v) {
+    const double m = mean(v);
+    double s = 0.0;
+    for (double x : v) s += (x - m) * (x - m);
+    return std::sqrt(s / double(v.size() - 1));
+  };
+  const double scatter = sd_of(bounds), jackknife = mean(sds);
+  const double tolerance = 4.0 * std::hypot(scatter / std::sqrt(2.0 * (sets - 1)), sd_of(sds) / std::sqrt(sets));
+  EXPECT_NEAR(jackknife, scatter, tolerance);
+  // About 5% here (0.4 / sqrt(16) / 2 of the bound): resolved.
+  EXPECT_LT(scatter / mean(bounds), kResolvedRelativeSd);
 }
 
 TEST(FisherBounds, AnExposureIsMarginalisedOut) {
@@ -106,13 +198,13 @@ TEST(FisherBounds, AnExposureIsMarginalisedOut) {
   Eigen::MatrixXd f = Diagonal(d, 1);
   f(kNumFurParams, kNumFurParams) = 400.0;
   f(kSigmaCA, kNumFurParams) = f(kNumFurParams, kSigmaCA) = -0.8 * 400.0;
-  const FisherBounds b = SandwichBounds(f, f, {});
+  const FisherBounds b = SandwichBounds(f, f, {}, 0.0);
   EXPECT_NEAR(*b.percent[kSigmaCA], 5.0 / std::sqrt(1.0 - 0.64), 1e-9);
   ASSERT_EQ(b.log_exposure_sd.size(), 1u);
   EXPECT_NEAR(*b.log_exposure_sd[0], 0.05 / std::sqrt(1.0 - 0.64), 1e-9);
   // Without the exposure row sigma_c_a would seem four fifths better known.
   const FisherBounds fixed_exposure = SandwichBounds(f.topLeftCorner(kNumFurParams, kNumFurParams),
-                                                     f.topLeftCorner(kNumFurParams, kNumFurParams), {});
+                                                     f.topLeftCorner(kNumFurParams, kNumFurParams), {}, 0.0);
   EXPECT_NEAR(*fixed_exposure.percent[kSigmaCA], 5.0, 1e-9);
 }
 
@@ -129,8 +221,8 @@ TEST(FisherBounds, SandwichOfAMisweightedLoss) {
   for (int i = 0; i < kNumFurParams; ++i) {
     if (i != kEta) fixed.push_back(i);
   }
-  EXPECT_NEAR(*SandwichBounds(h, m, fixed).sd[kEta], std::sqrt(1.25), 1e-9);
-  EXPECT_NEAR(*SandwichBounds(f, f, fixed).sd[kEta], std::sqrt(0.8), 1e-9);
+  EXPECT_NEAR(*SandwichBounds(h, m, fixed, 0.0).sd[kEta], std::sqrt(1.25), 1e-9);
+  EXPECT_NEAR(*SandwichBounds(f, f, fixed, 0.0).sd[kEta], std::sqrt(0.8), 1e-9);
 }
 
 // TinyScene() (36 covered pixels) with two free parameters, at broad lobes:

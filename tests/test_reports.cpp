@@ -451,7 +451,15 @@ TEST_F(SuiteReport, SuiteJsonJudgesEachParameterByItsVerdict) {
         EXPECT_LE(p["truth"].get<double>(), 1.0);
       }
       const double error = std::abs(p["error_percent_of_range"].get<double>());
-      if (verdict == "determined") {
+      if (verdict != "fixed") {
+        // Resolved exactly when the bound's jackknife sd is at most a quarter of it.
+        const bool resolved = p["bound_sd_percent"].is_number() &&
+                              p["bound_sd_percent"].get<double>() <= 0.25 * p["bound_percent_of_range"].get<double>();
+        EXPECT_EQ(p["bound_resolved"], resolved);
+      }
+      if (p["bound_resolved"] != true) {
+        EXPECT_TRUE(p["pass"].is_null());
+      } else if (verdict == "determined") {
         EXPECT_EQ(p["pass"], error <= 5.0);
       } else if (verdict == "undetermined") {
         EXPECT_EQ(p["pass"], p["reported_undetermined"]);

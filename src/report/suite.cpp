@@ -48,13 +48,16 @@ json ParamJson(const SuiteRun& r, int i) {
       std::find(r.record.undetermined.begin(), r.record.undetermined.end(), name) != r.record.undetermined.end();
   const Verdict verdict = r.bounds.verdict[i];
   const std::optional<double>& sigma = r.record.uncertainty[i];
-  const std::optional<bool> pass = SuitePass(verdict, 100.0 * std::abs(error) / range, reported_undetermined);
+  const bool resolved = r.bounds.resolved[i];
+  const std::optional<bool> pass = SuitePass(verdict, resolved, 100.0 * std::abs(error) / range, reported_undetermined);
   return {{"truth", r.truth.params[i]},
           {"estimate", r.record.params[i]},
           {"error", error},
           {"error_percent_of_range", 100.0 * error / range},
           {"bound", Optional(r.bounds.sd[i])},
           {"bound_percent_of_range", Optional(r.bounds.percent[i])},
+          {"bound_sd_percent", Optional(r.bounds.percent_sd[i])},
+          {"bound_resolved", resolved},
           {"uncertainty", Optional(sigma)},
           {"within_3_sigma", sigma ? json(std::abs(error) <= 3.0 * *sigma) : json(nullptr)},
           {"verdict", std::string(VerdictName(verdict))},
@@ -73,17 +76,21 @@ json RunJson(const SuiteRun& r) {
 
 // Per scene: how many determined parameters passed, how many undetermined
 // ones were reported so, the calibration of the reported sigma on the
-// determined ones, the wall time.
+// determined ones, the wall time. A verdict whose bound is unresolved (too
+// noisy to place, docs/fisher.md) is counted apart and not judged.
 json Summary(const json& runs) {
   json by_scene = json::object();
   for (const json& run : runs) {
     json& s = by_scene[run["scene"].get<std::string>()];
     if (s.is_null()) s = {{"determined", 0}, {"determined_pass", 0}, {"undetermined", 0}, {"undetermined_pass", 0},
-                          {"determined_with_sigma", 0}, {"determined_within_3_sigma", 0}, {"max_wall_seconds", 0.0}};
+                          {"determined_with_sigma", 0}, {"determined_within_3_sigma", 0}, {"unresolved", 0},
+                          {"max_wall_seconds", 0.0}};
     s["max_wall_seconds"] = std::max(s["max_wall_seconds"].get<double>(), run["wall_seconds"].get<double>());
     for (const auto& [name, p] : run["params"].items()) {
       const std::string verdict = p["verdict"];
-      if (verdict == "determined") {
+      if (verdict != "fixed" && p["bound_resolved"] != true) {
+        s["unresolved"] = s["unresolved"].get<int>() + 1;
+      } else if (verdict == "determined") {
         s["determined"] = s["determined"].get<int>() + 1;
         s["determined_pass"] = s["determined_pass"].get<int>() + (p["pass"] == true);
         if (p["within_3_sigma"].is_boolean()) {
@@ -107,7 +114,7 @@ std::string Cell(const json& v, bool percent = false) {
 
 std::string RunsTable(const json& runs) {
   std::vector<std::vector<std::string>> rows = {{"scene / truth / start", "parameter", "truth", "estimate",
-                                                 "error % range", "bound % range", "uncertainty", "verdict",
+                                                 "error % range", "bound % range", "its sd", "uncertainty", "verdict",
                                                  "reported undetermined", "pass"}};
   for (const json& run : runs) {
     const std::string id = XmlEscape(fs::path(run["scene"].get<std::string>()).stem().string() + " / " +
@@ -116,7 +123,8 @@ std::string RunsTable(const json& runs) {
     for (const auto& [name, p] : run["params"].items()) {
       if (p["verdict"] == "fixed") continue;
       rows.push_back({id, name, Cell(p["truth"]), Cell(p["estimate"]), Cell(p["error_percent_of_range"], true),
-                      Cell(p["bound_percent_of_range"], true), Cell(p["uncertainty"]), Cell(p["verdict"]),
+                      Cell(p["bound_percent_of_range"], true), Cell(p["bound_sd_percent"], true), Cell(p["uncertainty"]),
+                      p["bound_resolved"] == true ? Cell(p["verdict"]) : Cell(p["verdict"]) + " (unresolved)",
                       p["reported_undetermined"].get<bool>() ? "yes" : "", Cell(p["pass"])});
     }
   }
@@ -178,7 +186,8 @@ std::string SuitePage(const json& j, const SuiteState& s) {
        << "for a target of " << j["target_spp"] << " paths), the reported uncertainty and the verdict. "
        << "Pass: a determined parameter (bound at most 2% of its range) within "
        << ShortNumber(kSuiteTolerancePercent) << "% of its range of the truth; an undetermined one (more than 10%) "
-       << "reported undetermined; weak ones are not judged.</p>\n"
+       << "reported undetermined; weak ones are not judged, nor are those whose bound is unresolved (its own "
+       << "jackknife sd above a quarter of it: raise --fisher-spp).</p>\n"
        << Plots(j["runs"]) << "<h2>Summary</h2>\n" << HtmlPre(j["summary"].dump(2)) << "<h2>Estimates</h2>\n"
        << RunsTable(j["runs"]) << "<h2>Reproduce</h2>\n" << HtmlPre(s.command)
        << "<p>Numbers: <a href=\"suite.json\">suite.json</a>.</p>\n";
@@ -256,7 +265,8 @@ FurParams<double> SuiteStart(const std::string& name) {
   return name == "seed" ? SeedInitial() : BoundsCentre();
 }
 
-std::optional<bool> SuitePass(Verdict verdict, double error_percent, bool reported_undetermined) {
+std::optional<bool> SuitePass(Verdict verdict, bool resolved, double error_percent, bool reported_undetermined) {
+  if (!resolved) return std::nullopt;
   if (verdict == Verdict::kDetermined) return error_percent <= kSuiteTolerancePercent;
   if (verdict == Verdict::kUndetermined) return reported_undetermined;
   return std::nullopt;

@@ -6,7 +6,7 @@
 // Fisher bound at each truth (solve/fisher.h) and judges each parameter:
 // a determined one (bound <= 2% of its range) passes within 5% of its range
 // of the truth, an undetermined one (> 10%) passes when reported undetermined;
-// weak ones are shown, not judged. suite.json and report.html are rewritten
+// weak ones, and those whose bound is unresolved, are shown, not judged. suite.json and report.html are rewritten
 // after every estimate.
 #pragma once
 
@@ -44,9 +44,10 @@ std::vector<SuiteTruth> DrawSuiteTruths(int count, Rng& rng);
 FurParams<double> SuiteStart(const std::string& name);
 
 // Whether a parameter passes: determined within 5% of its range, undetermined
-// when reported so; null (not judged) for weak and fixed ones.
+// when reported so; null (not judged) for weak and fixed ones, and where the
+// bound is unresolved (its verdict cannot be trusted).
 inline constexpr double kSuiteTolerancePercent = 5.0;
-std::optional<bool> SuitePass(Verdict verdict, double error_percent, bool reported_undetermined);
+std::optional<bool> SuitePass(Verdict verdict, bool resolved, double error_percent, bool reported_undetermined);
 
 // Returns the exit status (130 when interrupted).
 int RunSuite(const SuiteOptions& options);

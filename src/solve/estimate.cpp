@@ -63,6 +63,7 @@ RunRecord Record(const Experiment& e, const EstimateOptions& o, const SolveResul
   r.frozen_by_effects = NamesOf(e.frozen_by_effects);
   r.undetermined = ev.uncertainty.undetermined;
   r.verdict = ev.uncertainty.verdict;
+  r.verdict_resolved = ev.uncertainty.verdict_resolved;
   r.notes = result.notes;
   r.history = result.history;
   return r;

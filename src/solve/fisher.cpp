@@ -64,6 +64,17 @@ Eigen::MatrixXd Block(const Eigen::MatrixXd& m, const std::vector<int>& rows) {
   return b;
 }
 
+// The nearest positive semi-definite matrix (negative eigenvalues set to 0),
+// and whether any eigenvalue was at most the floor: a direction of no
+// usable information.
+Eigen::MatrixXd PositivePart(const Eigen::MatrixXd& m, bool* blind) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(m);
+  const Eigen::VectorXd& values = eigen.eigenvalues();
+  const double floor = kRelativeEigenFloor * std::max(values.maxCoeff(), 0.0);
+  if (blind) *blind = !(values.minCoeff() > floor);
+  return eigen.eigenvectors() * values.cwiseMax(0.0).asDiagonal() * eigen.eigenvectors().transpose();
+}
+
 // The pseudo-inverse of a symmetric matrix over its eigenvalues above the
 // floor, and per row its share in the directions dropped.
 Eigen::MatrixXd PseudoInverse(const Eigen::MatrixXd& h, Eigen::VectorXd* dropped_share) {
@@ -81,6 +92,36 @@ Eigen::MatrixXd PseudoInverse(const Eigen::MatrixXd& h, Eigen::VectorXd* dropped
     }
   }
   return inverse;
+}
+
+// The sandwich's covariance C = H^+ M H^+ with the prior P (prior_information
+// on the first n rows, kExposurePriorInformation on the rest) combined as
+// information, (C^-1 + P)^-1, by Woodbury without inverting C: with Q H's
+// eigenvectors above the floor and C_Q = L^-1 Q^T M Q L^-1 (L their
+// eigenvalues), it is P^-1 - P^-1 Q (C_Q + Q^T P^-1 Q)^-1 Q^T P^-1. A blind
+// direction of H (outside Q) keeps the prior's variance; so does one of C's
+// zero variance (M none there), which errs on the side of a wider bound.
+Eigen::MatrixXd WithPrior(const Eigen::MatrixXd& h, const Eigen::MatrixXd& m, int n, double prior_information) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(h);
+  const Eigen::VectorXd& values = eigen.eigenvalues();
+  const double floor = kRelativeEigenFloor * std::max(values.maxCoeff(), 0.0);
+  std::vector<int> kept;
+  for (int k = 0; k < values.size(); ++k) {
+    if (values(k) > floor && floor > 0.0) kept.push_back(k);
+  }
+  Eigen::VectorXd prior_variance = Eigen::VectorXd::Constant(h.rows(), 1.0 / kExposurePriorInformation);
+  prior_variance.head(n).setConstant(1.0 / prior_information);
+  if (kept.empty()) return prior_variance.asDiagonal();
+  Eigen::MatrixXd q(h.rows(), kept.size());
+  Eigen::VectorXd inverse_values(kept.size());
+  for (size_t c = 0; c < kept.size(); ++c) {
+    q.col(c) = eigen.eigenvectors().col(kept[c]);
+    inverse_values(c) = 1.0 / values(kept[c]);
+  }
+  const Eigen::MatrixXd c_q = inverse_values.asDiagonal() * (q.transpose() * m * q) * inverse_values.asDiagonal();
+  const Eigen::MatrixXd p_q = prior_variance.asDiagonal() * q;  // P^-1 Q
+  const Eigen::MatrixXd k = c_q + q.transpose() * p_q;
+  return Eigen::MatrixXd(prior_variance.asDiagonal()) - p_q * k.ldlt().solve(p_q.transpose());
 }
 
 // The eigen-directions of the parameters' marginal covariance (range units),
@@ -192,9 +233,10 @@ Verdict VerdictOf(std::optional<double> bound_percent) {
 }
 
 FisherBounds SandwichBounds(const Eigen::MatrixXd& curvature, const Eigen::MatrixXd& spread,
-                            const std::vector<int>& fixed) {
+                            const std::vector<int>& fixed, double prior_information) {
   CHECK_GE(curvature.rows(), kNumFurParams);
   CHECK(curvature.rows() == curvature.cols() && spread.rows() == curvature.rows() && spread.cols() == curvature.cols());
+  CHECK_GE(prior_information, 0.0);
   FisherBounds b;
   b.verdict.fill(Verdict::kFixed);
   const std::vector<int> free = FreeParameters(fixed);
@@ -204,15 +246,22 @@ FisherBounds SandwichBounds(const Eigen::MatrixXd& curvature, const Eigen::Matri
   for (int g = 0; g < exposures; ++g) rows.push_back(kNumFurParams + g);
   for (int i : free) b.verdict[i] = Verdict::kUndetermined;
   if (rows.empty()) return b;
-  const Eigen::MatrixXd h = Block(curvature, rows), m = Block(spread, rows);
-  if (!h.allFinite() || !m.allFinite()) {
+  if (!curvature.allFinite() || !spread.allFinite()) {
     b.singular = true;
     return b;
   }
+  const Eigen::MatrixXd h = PositivePart(Block(curvature, rows), &b.singular);
+  const Eigen::MatrixXd m = PositivePart(Block(spread, rows), nullptr);
+  const int n = int(free.size());
   Eigen::VectorXd dropped;
-  const Eigen::MatrixXd inverse = PseudoInverse(h, &dropped);
-  const Eigen::MatrixXd covariance = inverse * m * inverse;
-  b.singular = dropped.maxCoeff() > kUndeterminedShare;
+  Eigen::MatrixXd covariance;
+  if (prior_information > 0.0) {
+    covariance = WithPrior(h, m, n, prior_information);
+    dropped = Eigen::VectorXd::Zero(rows.size());
+  } else {
+    const Eigen::MatrixXd inverse = PseudoInverse(h, &dropped);
+    covariance = inverse * m * inverse;
+  }
   for (size_t r = 0; r < rows.size(); ++r) {
     if (dropped(r) > kUndeterminedShare || !(covariance(r, r) > 0.0)) continue;
     const double sd = std::sqrt(covariance(r, r));
@@ -225,8 +274,48 @@ FisherBounds SandwichBounds(const Eigen::MatrixXd& curvature, const Eigen::Matri
     b.sd[i] = sd * kFurParamBounds[i].range();
     b.verdict[i] = VerdictOf(b.percent[i]);
   }
-  if (!free.empty()) b.eigen = Directions(covariance.topLeftCorner(free.size(), free.size()), free, &b.singular);
+  if (!free.empty()) b.eigen = Directions(covariance.topLeftCorner(n, n), free, &b.singular);
   return b;
+}
+
+FisherBounds JackknifedBounds(const Eigen::MatrixXd& curvature, const Eigen::MatrixXd& spread,
+                              const std::vector<Eigen::MatrixXd>& curvature_batch,
+                              const std::vector<Eigen::MatrixXd>& spread_batch, const std::vector<int>& fixed) {
+  CHECK_EQ(curvature_batch.size(), spread_batch.size());
+  FisherBounds b = SandwichBounds(curvature, spread, fixed);
+  const size_t k = curvature_batch.size();
+  if (k < 2) return b;
+  const double scale = double(k) / double(k - 1);
+  std::array<std::vector<double>, kNumFurParams> replicates;
+  std::array<bool, kNumFurParams> lost{};
+  for (size_t batch = 0; batch < k; ++batch) {
+    const FisherBounds without = SandwichBounds(scale * (curvature - curvature_batch[batch]),
+                                                scale * (spread - spread_batch[batch]), fixed);
+    for (int i = 0; i < kNumFurParams; ++i) {
+      if (without.percent[i]) {
+        replicates[i].push_back(*without.percent[i]);
+      } else {
+        lost[i] = true;
+      }
+    }
+  }
+  for (int i = 0; i < kNumFurParams; ++i) {
+    if (!b.percent[i] || lost[i]) continue;
+    double mean = 0.0, squares = 0.0;
+    for (double r : replicates[i]) mean += r / double(k);
+    for (double r : replicates[i]) squares += (r - mean) * (r - mean);
+    b.percent_sd[i] = std::sqrt(squares / scale);
+    b.resolved[i] = *b.percent_sd[i] <= kResolvedRelativeSd * *b.percent[i];
+  }
+  return b;
+}
+
+FisherBounds LossBounds(const FisherSums& s, const std::vector<int>& fixed) {
+  return JackknifedBounds(s.curvature, s.spread, s.curvature_batch, s.spread_batch, fixed);
+}
+
+FisherBounds EfficientBounds(const FisherSums& s, const std::vector<int>& fixed) {
+  return JackknifedBounds(s.efficient, s.efficient, s.efficient_batch, s.efficient_batch, fixed);
 }
 
 FisherPixel FisherPixel::FromSets(int view, const std::vector<Jet10>& a, const std::vector<Jet10>& b) {
@@ -247,6 +336,7 @@ FisherSums SumFisher(const Experiment& e, const std::vector<FisherPixel>& pixels
   const int n = kNumFurParams + int(blocks.log_value.size());
   FisherSums s;
   s.curvature = s.spread = s.efficient = Eigen::MatrixXd::Zero(n, n);
+  s.curvature_batch = s.spread_batch = s.efficient_batch = std::vector<Eigen::MatrixXd>(kFisherBatches, s.curvature);
   // The floor keeps a pixel with (next to) no noise from dominating F.
   std::vector<double> positive;
   for (double v : target_variance) {
@@ -269,11 +359,17 @@ FisherSums SumFisher(const Experiment& e, const std::vector<FisherPixel>& pixels
     const Eigen::MatrixXd cross = 0.5 * (g[0] * g[1].transpose() + g[1] * g[0].transpose());
     if (!cross.allFinite() || !std::isfinite(target_variance[j])) continue;
     const double w = metric_weight[j] * sampling_weight;
-    s.curvature += w * cross;
-    s.spread += (w * metric_weight[j] * target_variance[j]) * cross;
+    const size_t batch = j % kFisherBatches;
+    s.curvature_batch[batch] += w * cross;
+    s.spread_batch[batch] += (w * metric_weight[j] * target_variance[j]) * cross;
     const double v = std::max(target_variance[j], s.variance_floor);
     if (v > target_variance[j]) ++s.floored;
-    if (v > 0.0) s.efficient += (sampling_weight / v) * cross;
+    if (v > 0.0) s.efficient_batch[batch] += (sampling_weight / v) * cross;
+  }
+  for (int batch = 0; batch < kFisherBatches; ++batch) {
+    s.curvature += s.curvature_batch[batch];
+    s.spread += s.spread_batch[batch];
+    s.efficient += s.efficient_batch[batch];
   }
   return s;
 }
@@ -308,8 +404,8 @@ FisherResult ComputeFisher(const Experiment& e, const FurParams<double>& p, cons
     weight.push_back(RelativeWeight(s * 0.5 * (px.value[0] + px.value[1])));
   }
   r.sums = SumFisher(e, stats, exposure, variance, weight, sampling_weight);
-  r.bounds = SandwichBounds(r.sums.curvature, r.sums.spread, e.fixed);
-  r.cramer_rao = SandwichBounds(r.sums.efficient, r.sums.efficient, e.fixed);
+  r.bounds = LossBounds(r.sums, e.fixed);
+  r.cramer_rao = EfficientBounds(r.sums, e.fixed);
   r.seconds = clock.Seconds();
   return r;
 }
@@ -332,6 +428,9 @@ json BoundsJson(const FisherBounds& b, const Experiment& e, const Exposures& exp
   json j;
   j["bound"] = NamedJson(b.sd);
   j["bound_percent_of_range"] = NamedJson(b.percent);
+  j["bound_sd_percent"] = NamedJson(b.percent_sd);
+  j["resolved"] = json::object();
+  for (int i = 0; i < kNumFurParams; ++i) j["resolved"][std::string(kFurParamNames[i])] = b.resolved[i];
   j["verdict"] = VerdictJson(b.verdict);
   j["eigen"] = json::array();
   for (const FisherDirection& d : b.eigen) j["eigen"].push_back(DirectionJson(d));
@@ -354,6 +453,7 @@ json FisherToJson(const FisherResult& r, const Experiment& e) {
   j["params"] = FurParamsToJson(r.params);
   j["target_spp"] = r.options.target_spp;
   j["spp"] = r.options.spp;
+  j["box_prior_information"] = kBoxPriorInformation;
   j["seed"] = r.options.seed;
   j["effects"] = e.setup.effects.Summary();
   j["free"] = NamesOf(FreeParameters(e.fixed));
@@ -384,15 +484,17 @@ json FisherToJson(const FisherResult& r, const Experiment& e) {
 std::string FisherTable(const FisherResult& r) {
   std::ostringstream s;
   char line[200];
-  std::snprintf(line, sizeof line, "%-10s %12s %10s %14s  %s\n", "parameter", "bound (sd)", "% range",
+  std::snprintf(line, sizeof line, "%-10s %12s %10s %9s %14s  %s\n", "parameter", "bound (sd)", "% range", "its sd",
                 "Cramer-Rao %", "verdict");
   s << line;
   for (int i = 0; i < kNumFurParams; ++i) {
     const bool fixed = r.bounds.verdict[i] == Verdict::kFixed;
-    std::snprintf(line, sizeof line, "%-10s %12s %10s %14s  %s\n", std::string(kFurParamNames[i]).c_str(),
+    const std::string verdict(VerdictName(r.bounds.verdict[i]));
+    std::snprintf(line, sizeof line, "%-10s %12s %10s %9s %14s  %s\n", std::string(kFurParamNames[i]).c_str(),
                   fixed ? "-" : Cell(r.bounds.sd[i], "%.4g").c_str(), fixed ? "-" : Cell(r.bounds.percent[i], "%.3g").c_str(),
+                  fixed ? "-" : Cell(r.bounds.percent_sd[i], "%.2g").c_str(),
                   fixed ? "-" : Cell(r.cramer_rao.percent[i], "%.3g").c_str(),
-                  std::string(VerdictName(r.bounds.verdict[i])).c_str());
+                  (fixed || r.bounds.resolved[i] ? verdict : verdict + " (unresolved: raise --spp)").c_str());
     s << line;
   }
   if (!r.bounds.eigen.empty()) {
@@ -403,7 +505,10 @@ std::string FisherTable(const FisherResult& r) {
     }
     s << "\n";
   }
-  if (r.bounds.singular) s << "singular: some directions carry no usable information (bound none)\n";
+  if (r.bounds.singular) {
+    s << "singular: some directions carry no usable information (the box bounds them: "
+      << Cell(100.0 / std::sqrt(kBoxPriorInformation), "%.3g") << "% of the range)\n";
+  }
   return s.str();
 }
 

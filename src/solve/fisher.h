@@ -18,6 +18,13 @@
 // log is an extra row (d(s I)/d log s = s I), and the parameters' bounds are
 // those of the full inverse, with the exposures marginalised out.
 // Everything is in units of each parameter's bound range.
+//
+// Two safeguards against the cross estimator's noise (docs/fisher.md): the
+// box enters as prior information (the van Trees bound), so a direction the
+// images do not inform is bounded by the box's own spread instead of being
+// infinite and leaking, through the noise of its eigenvector, into every
+// parameter; and a jackknife over pixel batches gives each bound its own sd,
+// so a bound too noisy to place is said to be unresolved.
 #pragma once
 
 #include <array>
@@ -53,6 +60,17 @@ Verdict VerdictOf(std::optional<double> bound_percent);
 inline constexpr double kRelativeEigenFloor = 1e-10;
 inline constexpr double kUndeterminedShare = 1e-4;
 
+// A parameter uniform over its range has variance range^2 / 12: the box's
+// information, 12 per squared range, caps every bound at 100 / sqrt(12) =
+// 28.9% of the range. An exposure, unbounded, gets a prior of sd 10 in its
+// log (a factor e^10): too weak to matter where the images inform it.
+inline constexpr double kBoxPriorInformation = 12.0;
+inline constexpr double kExposurePriorInformation = 0.01;
+// Interleaved pixel batches (pixel j in batch j % K) of the jackknife.
+inline constexpr int kFisherBatches = 16;
+// A bound is resolved when its jackknife sd is at most this share of it.
+inline constexpr double kResolvedRelativeSd = 0.25;
+
 struct FisherDirection {
   double value = 0.0;                          // information along it, 1 / range^2 (0: none)
   std::array<double, kNumFurParams> vector{};  // unit, zero on fixed parameters
@@ -63,16 +81,27 @@ struct FisherBounds {
   std::array<std::optional<double>, kNumFurParams> percent;  // sd in % of the range; null: fixed or none
   std::array<std::optional<double>, kNumFurParams> sd;       // the same in the parameter's unit
   std::array<Verdict, kNumFurParams> verdict{};
+  // The bound's own sd (jackknife over pixel batches, % of the range; null:
+  // not computed or some batch left no bound), and whether it is resolved:
+  // its sd at most kResolvedRelativeSd of it, so the verdict can be trusted.
+  std::array<std::optional<double>, kNumFurParams> percent_sd;
+  std::array<bool, kNumFurParams> resolved{};
   std::vector<std::optional<double>> log_exposure_sd;        // per fitted group
   std::vector<FisherDirection> eigen;  // the parameters' marginal information, weakest first
-  bool singular = false;               // some direction carries no usable information
+  bool singular = false;               // some direction of H carries no usable information
 };
 
-// The bounds of the sandwich H^+ M H^+ over the free parameters and the
-// exposure rows (rows 10 and on), the pseudo-inverse over H's eigenvalues
-// above the floor. spread = curvature gives the Cramér–Rao bound.
+// The bounds of the sandwich over the free parameters and the exposure rows
+// (rows 10 and on). H and M are first projected onto the positive
+// semi-definite matrices (a negative eigenvalue is the cross estimator's
+// noise); the sandwich C = H^+ M H^+ is then combined with the prior P as
+// information, (C^-1 + P)^-1 (prior_information per squared range on the
+// free parameters, kExposurePriorInformation on the exposures), so no bound
+// exceeds the prior's. spread = curvature = F gives the van Trees bound
+// (F + P)^-1. With a prior of 0: the plain sandwich and Cramér–Rao bounds,
+// the pseudo-inverse over H's eigenvalues above the floor.
 FisherBounds SandwichBounds(const Eigen::MatrixXd& curvature, const Eigen::MatrixXd& spread,
-                            const std::vector<int>& fixed);
+                            const std::vector<int>& fixed, double prior_information = kBoxPriorInformation);
 
 // One pixel seen through two independent path sets.
 struct FisherPixel {
@@ -92,6 +121,8 @@ struct FisherPixel {
 // H, M and F over the ten parameters and one row per fitted exposure group.
 struct FisherSums {
   Eigen::MatrixXd curvature, spread, efficient;
+  // The same sums over the kFisherBatches batches of the pixels.
+  std::vector<Eigen::MatrixXd> curvature_batch, spread_batch, efficient_batch;
   int floored = 0;              // pixels whose target variance was raised to the floor in F
   double variance_floor = 0.0;  // kVarianceFloorFraction of the median positive target variance
 };
@@ -102,6 +133,15 @@ inline constexpr double kVarianceFloorFraction = 1e-4;
 FisherSums SumFisher(const Experiment& e, const std::vector<FisherPixel>& pixels, const Exposures& exposure,
                      const std::vector<double>& target_variance, const std::vector<double>& metric_weight,
                      double sampling_weight);
+
+// SandwichBounds of the sums, with each bound's jackknife sd over the batches
+// (the sums less one batch, scaled by K / (K - 1)) and its resolution.
+FisherBounds JackknifedBounds(const Eigen::MatrixXd& curvature, const Eigen::MatrixXd& spread,
+                              const std::vector<Eigen::MatrixXd>& curvature_batch,
+                              const std::vector<Eigen::MatrixXd>& spread_batch, const std::vector<int>& fixed);
+// The sandwich ("bound") and the Cramér–Rao ("cramer_rao") bounds of the sums.
+FisherBounds LossBounds(const FisherSums& sums, const std::vector<int>& fixed);
+FisherBounds EfficientBounds(const FisherSums& sums, const std::vector<int>& fixed);
 
 // Pixels traced (two path sets each) before their values are reduced: the
 // records of one chunk are all that is held at once.
@@ -136,7 +176,8 @@ FisherResult ComputeFisher(const Experiment& e, const FurParams<double>& p, cons
 // {ten names: value or null}.
 nlohmann::json NamedJson(const std::array<std::optional<double>, kNumFurParams>& values);
 nlohmann::json VerdictJson(const std::array<Verdict, kNumFurParams>& verdict);
-// "bound", "bound_percent_of_range", "verdict", "eigen" and, with fitted
+// "bound", "bound_percent_of_range", "bound_sd_percent", "resolved",
+// "verdict", "eigen" and, with fitted
 // exposures, "exposure_bound" ({view: sd of the exposure}).
 nlohmann::json BoundsJson(const FisherBounds& bounds, const Experiment& e, const Exposures& exposure);
 // The result as `hairceres fisher` writes it (docs/schemas.md).

@@ -93,8 +93,11 @@ json RunRecordToJson(const RunRecord& r) {
   j["frozen_by_effects"] = r.frozen_by_effects;
   j["undetermined"] = r.undetermined;
   j["verdict"] = json::object();
+  j["verdict_resolved"] = json::object();
   for (int i = 0; i < kNumFurParams; ++i) {
-    j["verdict"][std::string(kFurParamNames[i])] = r.verdict[i] ? json(std::string(VerdictName(*r.verdict[i]))) : json(nullptr);
+    const std::string name(kFurParamNames[i]);
+    j["verdict"][name] = r.verdict[i] ? json(std::string(VerdictName(*r.verdict[i]))) : json(nullptr);
+    j["verdict_resolved"][name] = r.verdict[i] ? json(r.verdict_resolved[i]) : json(nullptr);
   }
   if (!r.notes.empty()) j["notes"] = r.notes;
   return j;
@@ -133,8 +136,10 @@ RunRecord RunRecordFromJson(const json& j, const std::string& source) {
     r.frozen_by_effects = Names(j.value("frozen_by_effects", json::array()));
     r.undetermined = Names(j.value("undetermined", json::array()));
     const json verdict = j.value("verdict", json::object());  // older records: none
+    const json resolved = j.value("verdict_resolved", json::object());
     for (int i = 0; i < kNumFurParams; ++i) {
       const std::string name(kFurParamNames[i]);
+      r.verdict_resolved[i] = resolved.contains(name) && resolved[name] == true;
       if (!verdict.contains(name) || verdict[name].is_null()) continue;
       r.verdict[i] = VerdictFromName(verdict[name].get<std::string>());
       if (!r.verdict[i]) throw std::runtime_error("verdict of " + name + ": unknown \"" + verdict[name].get<std::string>() + "\"");

@@ -45,6 +45,7 @@ struct RunRecord {
   std::vector<std::string> undetermined;       // free, but the images do not determine them (verdict undetermined)
   // The Fisher information's verdict at the estimate; null: not computed.
   std::array<std::optional<Verdict>, kNumFurParams> verdict;
+  std::array<bool, kNumFurParams> verdict_resolved{};  // its bound's own sd at most a quarter of it
   std::vector<std::string> notes;
   std::vector<HistoryRow> history;
 

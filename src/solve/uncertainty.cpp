@@ -122,7 +122,7 @@ FisherBounds BoundsAtEstimate(const Experiment& e, const std::vector<PixelRef>& 
   for (const PixelRef& px : pixels) weight.push_back(RelativeWeight(px.level));
   const FisherSums sums = SumFisher(e, halves, exposure, TargetVariances(e, pixels, halves, exposure), weight,
                                     double(e.pool.size()) / double(pixels.size()));
-  return SandwichBounds(sums.curvature, sums.spread, e.fixed);
+  return LossBounds(sums, e.fixed);
 }
 
 }  // namespace
@@ -164,6 +164,7 @@ Uncertainty EstimateUncertainty(const Experiment& e, const FurParams<double>& p,
   const PixelInformation information = Information(e, pixels, records, p, exposure, &halves);
   const FisherBounds bounds = BoundsAtEstimate(e, pixels, halves, exposure);
   for (int i = 0; i < kNumFurParams; ++i) u.verdict[i] = bounds.verdict[i];
+  u.verdict_resolved = bounds.resolved;
   u.bound_percent = bounds.percent;
   VLOG(1) << "uncertainty: covariance of " << pixels.size() << " pixels";
   const auto c = ScaledCovariance(&problem, y.v.data(), &blocks.log_value, free.size(), e.setup.threads);
@@ -175,14 +176,15 @@ Uncertainty EstimateUncertainty(const Experiment& e, const FurParams<double>& p,
     return u;
   }
   const std::array<std::optional<double>, kNumFurParams> widen = JacobianNoiseFactors(information, e.fixed);
-  // The verdict is reported beside the covariance, not in its place: where
-  // the paths' values are heavy-tailed (the default scene at 2 x 128 paths)
-  // the cross estimate of the information is indefinite and would call every
-  // parameter undetermined (docs/experiments/2026-12-17-photo-fitting.md).
-  // Where the bound exists, no sd is reported below it.
+  // A resolved "undetermined" verdict leaves the parameter null. An
+  // unresolved one is reported beside the covariance, not in its place:
+  // where the paths' values are heavy-tailed the cross estimate of the
+  // information is too noisy to say (docs/fisher.md). Where the bound
+  // exists, no sd is reported below it.
   for (int i : free) {
     const double var = c->params[i * kNumFurParams + i];
-    if (!(var >= 0.0) || !std::isfinite(var) || !widen[i]) {
+    const bool blind = bounds.verdict[i] == Verdict::kUndetermined && bounds.resolved[i];
+    if (blind || !(var >= 0.0) || !std::isfinite(var) || !widen[i]) {
       u.undetermined.push_back(std::string(kFurParamNames[i]));
       continue;
     }

@@ -23,10 +23,11 @@ namespace hairceres {
 
 struct Uncertainty {
   std::array<std::optional<double>, kNumFurParams> sd;
-  std::vector<std::string> undetermined;  // names of the free parameters left null: verdict undetermined
+  std::vector<std::string> undetermined;  // names of the free parameters left null: no covariance, or resolved undetermined
   // The Fisher verdict at the estimate (fixed for fixed parameters); null
   // when it was not computed.
   std::array<std::optional<Verdict>, kNumFurParams> verdict;
+  std::array<bool, kNumFurParams> verdict_resolved{};  // the bound's own sd at most a quarter of it
   std::array<std::optional<double>, kNumFurParams> bound_percent;  // the bound of our loss, % of the range
   std::vector<std::optional<double>> exposure_sd;  // per view: null where fixed (or not computed)
 };
