@@ -144,27 +144,28 @@ TEST(FisherBounds, ThePriorOfAWellWeightedLossIsTheVanTreesBound) {
 }
 
 TEST(FisherBounds, TheJackknifeSdIsTheBoundsScatterOverIndependentSums) {
-  // 16 batches of information along alpha, each F / 16 times (1 + 0.4 z):
-  // over 2000 independent sets, the mean jackknife sd of the bound against
-  // the sd of the bound itself. Both are estimated: the tolerance is four
-  // times their combined standard error (the jackknife's own bias is of
-  // second order here, the bound nearly linear in the noise).
+  // 16 independent groups of information along alpha, each F / 16 times
+  // (1 + 0.4 z), the replicates the sums without one group: over 2000
+  // independent sets, the mean jackknife sd of the bound against the sd of
+  // the bound itself. Both are estimated: the tolerance is four times their
+  // combined standard error (the jackknife's own bias is of second order
+  // here, the bound nearly linear in the noise).
   std::mt19937 rng(11);
   std::normal_distribution<double> normal;
   std::array<double, kNumFurParams> d;
   d.fill(1e4);
-  const int sets = 2000;
+  const int sets = 2000, k = kFisherGroups;
   std::vector<double> bounds, sds;
   for (int s = 0; s < sets; ++s) {
-    std::vector<Eigen::MatrixXd> batch;
+    std::vector<Eigen::MatrixXd> group, without;
     Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(kNumFurParams, kNumFurParams);
-    for (int k = 0; k < kFisherBatches; ++k) {
-      d[kAlpha] = 400.0 / kFisherBatches * (1.0 + 0.4 * normal(rng));
-      batch.push_back(Diagonal(d) / kFisherBatches);
-      batch.back()(kAlpha, kAlpha) = d[kAlpha];
-      sum += batch.back();
+    for (int g = 0; g < k; ++g) {
+      group.push_back(Diagonal(d) / k);
+      group.back()(kAlpha, kAlpha) = 400.0 / k * (1.0 + 0.4 * normal(rng));
+      sum += group.back();
     }
-    const FisherBounds b = JackknifedBounds(sum, sum, batch, batch, {});
+    for (int g = 0; g < k; ++g) without.push_back((sum - group[g]) * double(k) / double(k - 1));
+    const FisherBounds b = JackknifedBounds(sum, sum, without, without, {});
     ASSERT_TRUE(b.percent[kAlpha] && b.percent_sd[kAlpha]);
     bounds.push_back(*b.percent[kAlpha]);
     sds.push_back(*b.percent_sd[kAlpha]);
@@ -187,6 +188,21 @@ TEST(FisherBounds, TheJackknifeSdIsTheBoundsScatterOverIndependentSums) {
   EXPECT_NEAR(jackknife, scatter, tolerance);
   // About 5% here (0.4 / sqrt(16) / 2 of the bound): resolved.
   EXPECT_LT(scatter / mean(bounds), kResolvedRelativeSd);
+}
+
+TEST(FisherPixel, AGroupLeftOutIsTheMeanOfTheOtherPaths) {
+  // 40 paths per set: path k in group k % 16, so group 3 holds paths 3, 19, 35.
+  std::vector<ceres::Jet<double, kNumFurParams>> a(40), b(40);
+  for (int k = 0; k < 40; ++k) {
+    a[k].a = k, b[k].a = 2.0 * k;
+    a[k].v.setConstant(0.5 * k), b[k].v.setConstant(-k);
+  }
+  const FisherPixel px = FisherPixel::FromSets(0, a, b);
+  EXPECT_DOUBLE_EQ(px.ValueWithout(0, -1), 19.5);
+  EXPECT_DOUBLE_EQ(px.ValueWithout(0, 3), (780.0 - 3.0 - 19.0 - 35.0) / 37.0);
+  EXPECT_DOUBLE_EQ(px.ValueWithout(1, 3), 2.0 * (780.0 - 57.0) / 37.0);
+  EXPECT_DOUBLE_EQ(px.JacobianWithout(0, 3)(kG), 0.5 * (780.0 - 57.0) / 37.0);
+  EXPECT_DOUBLE_EQ(px.JacobianWithout(1, -1)(kAlpha), -19.5);
 }
 
 TEST(FisherBounds, AnExposureIsMarginalisedOut) {

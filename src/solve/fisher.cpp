@@ -32,6 +32,7 @@ struct PathMoments {
   int n = 0;
   double mean = 0.0, m2 = 0.0;
   FisherPixel::Vector jacobian = FisherPixel::Vector::Zero();
+  std::array<FisherPixel::GroupSum, kFisherGroups> groups{};
 };
 PathMoments MomentsOf(const std::vector<Jet10>& paths, size_t begin, size_t end) {
   PathMoments m;
@@ -41,6 +42,10 @@ PathMoments MomentsOf(const std::vector<Jet10>& paths, size_t begin, size_t end)
     m.mean += delta / m.n;
     m.m2 += delta * (paths[k].a - m.mean);
     m.jacobian += (paths[k].v - m.jacobian) / m.n;
+    FisherPixel::GroupSum& g = m.groups[(k - begin) % kFisherGroups];
+    ++g.n;
+    g.value += paths[k].a;
+    g.jacobian += paths[k].v;
   }
   return m;
 }
@@ -50,6 +55,7 @@ FisherPixel FromMoments(int view, const PathMoments& a, const PathMoments& b) {
   px.view = view;
   px.value = {a.mean, b.mean};
   px.jacobian = {a.jacobian, b.jacobian};
+  px.groups = {a.groups, b.groups};
   const int dof = std::max(0, a.n - 1) + std::max(0, b.n - 1);
   px.path_variance = dof > 0 ? (a.m2 + b.m2) / dof : 0.0;
   return px;
@@ -99,8 +105,9 @@ Eigen::MatrixXd PseudoInverse(const Eigen::MatrixXd& h, Eigen::VectorXd* dropped
 // information, (C^-1 + P)^-1, by Woodbury without inverting C: with Q H's
 // eigenvectors above the floor and C_Q = L^-1 Q^T M Q L^-1 (L their
 // eigenvalues), it is P^-1 - P^-1 Q (C_Q + Q^T P^-1 Q)^-1 Q^T P^-1. A blind
-// direction of H (outside Q) keeps the prior's variance; so does one of C's
-// zero variance (M none there), which errs on the side of a wider bound.
+// direction of H (outside Q) keeps the prior's variance. One where C has
+// none (M clipped to 0: no gradient noise) keeps none; the jackknife shows
+// whether that is noise.
 Eigen::MatrixXd WithPrior(const Eigen::MatrixXd& h, const Eigen::MatrixXd& m, int n, double prior_information) {
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(h);
   const Eigen::VectorXd& values = eigen.eigenvalues();
@@ -279,18 +286,17 @@ FisherBounds SandwichBounds(const Eigen::MatrixXd& curvature, const Eigen::Matri
 }
 
 FisherBounds JackknifedBounds(const Eigen::MatrixXd& curvature, const Eigen::MatrixXd& spread,
-                              const std::vector<Eigen::MatrixXd>& curvature_batch,
-                              const std::vector<Eigen::MatrixXd>& spread_batch, const std::vector<int>& fixed) {
-  CHECK_EQ(curvature_batch.size(), spread_batch.size());
+                              const std::vector<Eigen::MatrixXd>& curvature_without,
+                              const std::vector<Eigen::MatrixXd>& spread_without, const std::vector<int>& fixed) {
+  CHECK_EQ(curvature_without.size(), spread_without.size());
   FisherBounds b = SandwichBounds(curvature, spread, fixed);
-  const size_t k = curvature_batch.size();
+  const size_t k = curvature_without.size();
   if (k < 2) return b;
   const double scale = double(k) / double(k - 1);
   std::array<std::vector<double>, kNumFurParams> replicates;
   std::array<bool, kNumFurParams> lost{};
   for (size_t batch = 0; batch < k; ++batch) {
-    const FisherBounds without = SandwichBounds(scale * (curvature - curvature_batch[batch]),
-                                                scale * (spread - spread_batch[batch]), fixed);
+    const FisherBounds without = SandwichBounds(curvature_without[batch], spread_without[batch], fixed);
     for (int i = 0; i < kNumFurParams; ++i) {
       if (without.percent[i]) {
         replicates[i].push_back(*without.percent[i]);
@@ -311,11 +317,35 @@ FisherBounds JackknifedBounds(const Eigen::MatrixXd& curvature, const Eigen::Mat
 }
 
 FisherBounds LossBounds(const FisherSums& s, const std::vector<int>& fixed) {
-  return JackknifedBounds(s.curvature, s.spread, s.curvature_batch, s.spread_batch, fixed);
+  return JackknifedBounds(s.curvature, s.spread, s.curvature_without, s.spread_without, fixed);
 }
 
 FisherBounds EfficientBounds(const FisherSums& s, const std::vector<int>& fixed) {
-  return JackknifedBounds(s.efficient, s.efficient, s.efficient_batch, s.efficient_batch, fixed);
+  return JackknifedBounds(s.efficient, s.efficient, s.efficient_without, s.efficient_without, fixed);
+}
+
+double FisherPixel::ValueWithout(int set, int group) const {
+  if (group < 0) return value[set];
+  int n = 0;
+  double sum = 0.0;
+  for (int g = 0; g < kFisherGroups; ++g) {
+    if (g == group) continue;
+    n += groups[set][g].n;
+    sum += groups[set][g].value;
+  }
+  return n > 0 ? sum / n : value[set];
+}
+
+FisherPixel::Vector FisherPixel::JacobianWithout(int set, int group) const {
+  if (group < 0) return jacobian[set];
+  int n = 0;
+  Vector sum = Vector::Zero();
+  for (int g = 0; g < kFisherGroups; ++g) {
+    if (g == group) continue;
+    n += groups[set][g].n;
+    sum += groups[set][g].jacobian;
+  }
+  return n > 0 ? Vector(sum / n) : jacobian[set];
 }
 
 FisherPixel FisherPixel::FromSets(int view, const std::vector<Jet10>& a, const std::vector<Jet10>& b) {
@@ -327,16 +357,48 @@ FisherPixel FisherPixel::FromHalves(int view, const std::vector<Jet10>& paths) {
   return FromMoments(view, MomentsOf(paths, 0, half), MomentsOf(paths, half, paths.size()));
 }
 
+namespace {
+
+// Adds every pixel's terms to H, M and F, each pixel's two sets without path
+// group `without` (-1: all paths).
+void AddPixelTerms(const Experiment& e, const std::vector<FisherPixel>& pixels, const Exposures& exposure,
+                   const std::vector<double>& target_variance, const std::vector<double>& metric_weight,
+                   double sampling_weight, double variance_floor, int without, Eigen::MatrixXd* curvature,
+                   Eigen::MatrixXd* spread, Eigen::MatrixXd* efficient, int* floored) {
+  const ExposureBlocks blocks(e, exposure);
+  const int n = int(curvature->rows());
+  for (size_t j = 0; j < pixels.size(); ++j) {
+    const FisherPixel& px = pixels[j];
+    const double scale = exposure[px.view];
+    const int b = blocks.IndexOf(e, px.view);
+    std::array<Eigen::VectorXd, 2> g;
+    for (int set = 0; set < 2; ++set) {
+      const FisherPixel::Vector jacobian = px.JacobianWithout(set, without);
+      g[set] = Eigen::VectorXd::Zero(n);
+      for (int i = 0; i < kNumFurParams; ++i) g[set](i) = scale * jacobian(i) * kFurParamBounds[i].range();
+      if (b >= 0) g[set](kNumFurParams + b) = scale * px.ValueWithout(set, without);
+    }
+    const Eigen::MatrixXd cross = 0.5 * (g[0] * g[1].transpose() + g[1] * g[0].transpose());
+    if (!cross.allFinite() || !std::isfinite(target_variance[j])) continue;
+    const double w = metric_weight[j] * sampling_weight;
+    *curvature += w * cross;
+    *spread += (w * metric_weight[j] * target_variance[j]) * cross;
+    const double v = std::max(target_variance[j], variance_floor);
+    if (floored && v > target_variance[j]) ++*floored;
+    if (v > 0.0) *efficient += (sampling_weight / v) * cross;
+  }
+}
+
+}  // namespace
+
 FisherSums SumFisher(const Experiment& e, const std::vector<FisherPixel>& pixels, const Exposures& exposure,
                      const std::vector<double>& target_variance, const std::vector<double>& metric_weight,
                      double sampling_weight) {
   CHECK_EQ(pixels.size(), target_variance.size());
   CHECK_EQ(pixels.size(), metric_weight.size());
-  const ExposureBlocks blocks(e, exposure);
-  const int n = kNumFurParams + int(blocks.log_value.size());
+  const int n = kNumFurParams + int(ExposureBlocks(e, exposure).log_value.size());
   FisherSums s;
   s.curvature = s.spread = s.efficient = Eigen::MatrixXd::Zero(n, n);
-  s.curvature_batch = s.spread_batch = s.efficient_batch = std::vector<Eigen::MatrixXd>(kFisherBatches, s.curvature);
   // The floor keeps a pixel with (next to) no noise from dominating F.
   std::vector<double> positive;
   for (double v : target_variance) {
@@ -346,30 +408,13 @@ FisherSums SumFisher(const Experiment& e, const std::vector<FisherPixel>& pixels
     std::nth_element(positive.begin(), positive.begin() + positive.size() / 2, positive.end());
     s.variance_floor = kVarianceFloorFraction * positive[positive.size() / 2];
   }
-  for (size_t j = 0; j < pixels.size(); ++j) {
-    const FisherPixel& px = pixels[j];
-    const double scale = exposure[px.view];
-    const int b = blocks.IndexOf(e, px.view);
-    std::array<Eigen::VectorXd, 2> g;
-    for (int set = 0; set < 2; ++set) {
-      g[set] = Eigen::VectorXd::Zero(n);
-      for (int i = 0; i < kNumFurParams; ++i) g[set](i) = scale * px.jacobian[set](i) * kFurParamBounds[i].range();
-      if (b >= 0) g[set](kNumFurParams + b) = scale * px.value[set];
-    }
-    const Eigen::MatrixXd cross = 0.5 * (g[0] * g[1].transpose() + g[1] * g[0].transpose());
-    if (!cross.allFinite() || !std::isfinite(target_variance[j])) continue;
-    const double w = metric_weight[j] * sampling_weight;
-    const size_t batch = j % kFisherBatches;
-    s.curvature_batch[batch] += w * cross;
-    s.spread_batch[batch] += (w * metric_weight[j] * target_variance[j]) * cross;
-    const double v = std::max(target_variance[j], s.variance_floor);
-    if (v > target_variance[j]) ++s.floored;
-    if (v > 0.0) s.efficient_batch[batch] += (sampling_weight / v) * cross;
-  }
-  for (int batch = 0; batch < kFisherBatches; ++batch) {
-    s.curvature += s.curvature_batch[batch];
-    s.spread += s.spread_batch[batch];
-    s.efficient += s.efficient_batch[batch];
+  AddPixelTerms(e, pixels, exposure, target_variance, metric_weight, sampling_weight, s.variance_floor, -1,
+                &s.curvature, &s.spread, &s.efficient, &s.floored);
+  s.curvature_without = s.spread_without = s.efficient_without =
+      std::vector<Eigen::MatrixXd>(kFisherGroups, Eigen::MatrixXd::Zero(n, n));
+  for (int group = 0; group < kFisherGroups; ++group) {
+    AddPixelTerms(e, pixels, exposure, target_variance, metric_weight, sampling_weight, s.variance_floor, group,
+                  &s.curvature_without[group], &s.spread_without[group], &s.efficient_without[group], nullptr);
   }
   return s;
 }

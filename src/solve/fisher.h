@@ -23,8 +23,9 @@
 // box enters as prior information (the van Trees bound), so a direction the
 // images do not inform is bounded by the box's own spread instead of being
 // infinite and leaking, through the noise of its eigenvector, into every
-// parameter; and a jackknife over pixel batches gives each bound its own sd,
-// so a bound too noisy to place is said to be unresolved.
+// parameter; and a jackknife over groups of paths (path k of every pixel's
+// sets in group k % K) gives each bound its own sd from the paths' noise, so
+// a bound too noisy to place is said to be unresolved.
 #pragma once
 
 #include <array>
@@ -66,8 +67,8 @@ inline constexpr double kUndeterminedShare = 1e-4;
 // log (a factor e^10): too weak to matter where the images inform it.
 inline constexpr double kBoxPriorInformation = 12.0;
 inline constexpr double kExposurePriorInformation = 0.01;
-// Interleaved pixel batches (pixel j in batch j % K) of the jackknife.
-inline constexpr int kFisherBatches = 16;
+// Path groups of the jackknife.
+inline constexpr int kFisherGroups = 16;
 // A bound is resolved when its jackknife sd is at most this share of it.
 inline constexpr double kResolvedRelativeSd = 0.25;
 
@@ -81,8 +82,8 @@ struct FisherBounds {
   std::array<std::optional<double>, kNumFurParams> percent;  // sd in % of the range; null: fixed or none
   std::array<std::optional<double>, kNumFurParams> sd;       // the same in the parameter's unit
   std::array<Verdict, kNumFurParams> verdict{};
-  // The bound's own sd (jackknife over pixel batches, % of the range; null:
-  // not computed or some batch left no bound), and whether it is resolved:
+  // The bound's own sd (jackknife over path groups, % of the range; null:
+  // not computed or some group's deletion left no bound), and whether it is resolved:
   // its sd at most kResolvedRelativeSd of it, so the verdict can be trusted.
   std::array<std::optional<double>, kNumFurParams> percent_sd;
   std::array<bool, kNumFurParams> resolved{};
@@ -110,6 +111,16 @@ struct FisherPixel {
   std::array<double, 2> value{};                         // I of each set
   std::array<Vector, 2> jacobian{Vector::Zero(), Vector::Zero()};  // dI/dp of each set
   double path_variance = 0.0;  // one path's value, pooled about each set's mean
+  // Per set, the sums over each path group (path k in group k % K).
+  struct GroupSum {
+    int n = 0;
+    double value = 0.0;
+    Vector jacobian = Vector::Zero();
+  };
+  std::array<std::array<GroupSum, kFisherGroups>, 2> groups{};
+  // A set's mean value and derivative without path group `group` (-1: all).
+  double ValueWithout(int set, int group) const;
+  Vector JacobianWithout(int set, int group) const;
 
   // From each set's path contributions (ReplayPath's path_values).
   static FisherPixel FromSets(int view, const std::vector<ceres::Jet<double, kNumFurParams>>& a,
@@ -121,8 +132,8 @@ struct FisherPixel {
 // H, M and F over the ten parameters and one row per fitted exposure group.
 struct FisherSums {
   Eigen::MatrixXd curvature, spread, efficient;
-  // The same sums over the kFisherBatches batches of the pixels.
-  std::vector<Eigen::MatrixXd> curvature_batch, spread_batch, efficient_batch;
+  // The same sums with path group b left out of every pixel (the jackknife's).
+  std::vector<Eigen::MatrixXd> curvature_without, spread_without, efficient_without;
   int floored = 0;              // pixels whose target variance was raised to the floor in F
   double variance_floor = 0.0;  // kVarianceFloorFraction of the median positive target variance
 };
@@ -134,11 +145,11 @@ FisherSums SumFisher(const Experiment& e, const std::vector<FisherPixel>& pixels
                      const std::vector<double>& target_variance, const std::vector<double>& metric_weight,
                      double sampling_weight);
 
-// SandwichBounds of the sums, with each bound's jackknife sd over the batches
-// (the sums less one batch, scaled by K / (K - 1)) and its resolution.
+// SandwichBounds of the sums, with each bound's delete-one-group jackknife sd
+// over the replicates (the sums without one path group) and its resolution.
 FisherBounds JackknifedBounds(const Eigen::MatrixXd& curvature, const Eigen::MatrixXd& spread,
-                              const std::vector<Eigen::MatrixXd>& curvature_batch,
-                              const std::vector<Eigen::MatrixXd>& spread_batch, const std::vector<int>& fixed);
+                              const std::vector<Eigen::MatrixXd>& curvature_without,
+                              const std::vector<Eigen::MatrixXd>& spread_without, const std::vector<int>& fixed);
 // The sandwich ("bound") and the Cramér–Rao ("cramer_rao") bounds of the sums.
 FisherBounds LossBounds(const FisherSums& sums, const std::vector<int>& fixed);
 FisherBounds EfficientBounds(const FisherSums& sums, const std::vector<int>& fixed);
