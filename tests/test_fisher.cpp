@@ -335,6 +335,52 @@ TEST_F(FisherScatter, TheBoundIsTheScatterOfEstimatesFromNoisyTargets) {
   }
 }
 
+TEST_F(FisherScatter, TheBoundsOwnSdIsItsScatterOverIndependentPaths) {
+  // The jackknife over path groups against the bound's scatter over 40
+  // independent path seeds. With 2 x 128 paths (8 per group) they agree
+  // within three times the combined standard error of the sample sd
+  // (1 / sqrt(2 (n - 1))) and of the mean jackknife sd. With 2 x 16 (one path
+  // per group) the product of the two sets' noises dominates and the
+  // jackknife errs high (Efron-Stein): it must not fall below the scatter.
+  const Experiment e = SetUp2();
+  constexpr int kSeeds = 40;
+  const auto mean_sd = [](const std::vector<double>& v) {
+    double m = 0.0, s = 0.0;
+    for (double x : v) m += x / double(v.size());
+    for (double x : v) s += (x - m) * (x - m);
+    return std::make_pair(m, std::sqrt(s / double(v.size() - 1)));
+  };
+  for (int spp : {128, 16}) {
+    FisherOptions fo;
+    fo.spp = spp;
+    fo.target_spp = 256;
+    fo.progress = false;
+    std::array<std::vector<double>, kNumFurParams> bounds, sds;
+    for (int k = 0; k < kSeeds; ++k) {
+      fo.seed = HashSeed(0x9e, {uint64_t(k)});
+      const FisherResult r = ComputeFisher(e, BroadLobes(), e.StartExposures(), fo);
+      for (int i : {kEta, kSigmaCA}) {
+        ASSERT_TRUE(r.bounds.percent[i] && r.bounds.percent_sd[i]) << kFurParamNames[i];
+        bounds[i].push_back(*r.bounds.percent[i]);
+        sds[i].push_back(*r.bounds.percent_sd[i]);
+      }
+    }
+    for (int i : {kEta, kSigmaCA}) {
+      const auto [bound, scatter] = mean_sd(bounds[i]);
+      const auto [jackknife, jackknife_sd] = mean_sd(sds[i]);
+      const double relative =
+          std::hypot(1.0 / std::sqrt(2.0 * (kSeeds - 1)), jackknife_sd / jackknife / std::sqrt(kSeeds));
+      if (spp == 128) {
+        EXPECT_NEAR(jackknife / scatter, 1.0, 3.0 * relative) << kFurParamNames[i];
+      } else {
+        EXPECT_GT(jackknife / scatter, 1.0 - 3.0 * relative) << kFurParamNames[i];
+      }
+      std::printf("2 x %d paths, %s: bound %.4g%%, its scatter %.3g, mean jackknife sd %.3g, tolerance %.3g\n", spp,
+                  std::string(kFurParamNames[i]).c_str(), bound, scatter, jackknife, 3.0 * relative);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace hairceres
 
