@@ -190,19 +190,24 @@ TEST(FisherBounds, TheJackknifeSdIsTheBoundsScatterOverIndependentSums) {
   EXPECT_LT(scatter / mean(bounds), kResolvedRelativeSd);
 }
 
-TEST(FisherPixel, AGroupLeftOutIsTheMeanOfTheOtherPaths) {
-  // 40 paths per set: path k in group k % 16, so group 3 holds paths 3, 19, 35.
-  std::vector<ceres::Jet<double, kNumFurParams>> a(40), b(40);
-  for (int k = 0; k < 40; ++k) {
-    a[k].a = k, b[k].a = 2.0 * k;
-    a[k].v.setConstant(0.5 * k), b[k].v.setConstant(-k);
+TEST(FisherPixel, TheMeanOuterProductCountsOnlyDistinctPaths) {
+  using Jet = ceres::Jet<double, kNumFurParams>;
+  // Every path alike (no noise): exactly c c^T, with or without a group.
+  std::vector<Jet> a(40), b(40);
+  for (Jet& j : a) j.a = 2.0, j.v.setConstant(0.5);
+  for (Jet& j : b) j.a = 2.0, j.v.setConstant(0.5);
+  FisherPixel px = FisherPixel::FromSets(0, a, b);
+  const double ra = kFurParamBounds[kAlpha].range(), rg = kFurParamBounds[kG].range();
+  for (int without : {-1, 3}) {
+    const Eigen::MatrixXd m = UnbiasedMeanOuter(px, without, 3.0, kNumFurParams, kNumFurParams + 1);
+    EXPECT_NEAR(m(kAlpha, kG), 1.5 * ra * 1.5 * rg, 1e-9);
+    EXPECT_NEAR(m(kNumFurParams, kNumFurParams), 36.0, 1e-9);
   }
-  const FisherPixel px = FisherPixel::FromSets(0, a, b);
-  EXPECT_DOUBLE_EQ(px.ValueWithout(0, -1), 19.5);
-  EXPECT_DOUBLE_EQ(px.ValueWithout(0, 3), (780.0 - 3.0 - 19.0 - 35.0) / 37.0);
-  EXPECT_DOUBLE_EQ(px.ValueWithout(1, 3), 2.0 * (780.0 - 57.0) / 37.0);
-  EXPECT_DOUBLE_EQ(px.JacobianWithout(0, 3)(kG), 0.5 * (780.0 - 57.0) / 37.0);
-  EXPECT_DOUBLE_EQ(px.JacobianWithout(1, -1)(kAlpha), -19.5);
+  // Two paths, values 1 and 3, one per set: their product 3, never 1^2 or 3^2.
+  px = FisherPixel::FromSets(0, std::vector<Jet>{Jet(1.0)}, std::vector<Jet>{Jet(3.0)});
+  EXPECT_NEAR(UnbiasedMeanOuter(px, -1, 1.0, kNumFurParams, kNumFurParams + 1)(kNumFurParams, kNumFurParams), 3.0, 1e-12);
+  // Without group 0 (both paths) nothing is left.
+  EXPECT_TRUE(std::isnan(UnbiasedMeanOuter(px, 0, 1.0, -1, kNumFurParams)(0, 0)));
 }
 
 TEST(FisherBounds, AnExposureIsMarginalisedOut) {

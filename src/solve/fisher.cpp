@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <sstream>
 
@@ -324,30 +325,6 @@ FisherBounds EfficientBounds(const FisherSums& s, const std::vector<int>& fixed)
   return JackknifedBounds(s.efficient, s.efficient, s.efficient_without, s.efficient_without, fixed);
 }
 
-double FisherPixel::ValueWithout(int set, int group) const {
-  if (group < 0) return value[set];
-  int n = 0;
-  double sum = 0.0;
-  for (int g = 0; g < kFisherGroups; ++g) {
-    if (g == group) continue;
-    n += groups[set][g].n;
-    sum += groups[set][g].value;
-  }
-  return n > 0 ? sum / n : value[set];
-}
-
-FisherPixel::Vector FisherPixel::JacobianWithout(int set, int group) const {
-  if (group < 0) return jacobian[set];
-  int n = 0;
-  Vector sum = Vector::Zero();
-  for (int g = 0; g < kFisherGroups; ++g) {
-    if (g == group) continue;
-    n += groups[set][g].n;
-    sum += groups[set][g].jacobian;
-  }
-  return n > 0 ? Vector(sum / n) : jacobian[set];
-}
-
 FisherPixel FisherPixel::FromSets(int view, const std::vector<Jet10>& a, const std::vector<Jet10>& b) {
   return FromMoments(view, MomentsOf(a, 0, a.size()), MomentsOf(b, 0, b.size()));
 }
@@ -359,8 +336,34 @@ FisherPixel FisherPixel::FromHalves(int view, const std::vector<Jet10>& paths) {
 
 namespace {
 
-// Adds every pixel's terms to H, M and F, each pixel's two sets without path
-// group `without` (-1: all paths).
+}  // namespace
+
+Eigen::MatrixXd UnbiasedMeanOuter(const FisherPixel& px, int without, double scale, int exposure_row, int n) {
+  Eigen::VectorXd sum = Eigen::VectorXd::Zero(n), z(n);
+  Eigen::MatrixXd squares = Eigen::MatrixXd::Zero(n, n);
+  double count = 0.0, count_squares = 0.0;
+  for (int set = 0; set < 2; ++set) {
+    for (int g = 0; g < kFisherGroups; ++g) {
+      const FisherPixel::GroupSum& group = px.groups[set][g];
+      if (g == without || group.n == 0) continue;
+      z.setZero();
+      for (int i = 0; i < kNumFurParams; ++i) z(i) = scale * group.jacobian(i) * kFurParamBounds[i].range();
+      if (exposure_row >= 0) z(exposure_row) = scale * group.value;
+      sum += z;
+      squares += z * z.transpose();
+      count += group.n;
+      count_squares += double(group.n) * group.n;
+    }
+  }
+  const double pairs = count * count - count_squares;
+  if (!(pairs > 0.0)) return Eigen::MatrixXd::Constant(n, n, std::numeric_limits<double>::quiet_NaN());
+  return (sum * sum.transpose() - squares) / pairs;
+}
+
+namespace {
+
+// Adds every pixel's terms to H, M and F, each pixel's paths without group
+// `without` (-1: all paths).
 void AddPixelTerms(const Experiment& e, const std::vector<FisherPixel>& pixels, const Exposures& exposure,
                    const std::vector<double>& target_variance, const std::vector<double>& metric_weight,
                    double sampling_weight, double variance_floor, int without, Eigen::MatrixXd* curvature,
@@ -369,16 +372,8 @@ void AddPixelTerms(const Experiment& e, const std::vector<FisherPixel>& pixels, 
   const int n = int(curvature->rows());
   for (size_t j = 0; j < pixels.size(); ++j) {
     const FisherPixel& px = pixels[j];
-    const double scale = exposure[px.view];
     const int b = blocks.IndexOf(e, px.view);
-    std::array<Eigen::VectorXd, 2> g;
-    for (int set = 0; set < 2; ++set) {
-      const FisherPixel::Vector jacobian = px.JacobianWithout(set, without);
-      g[set] = Eigen::VectorXd::Zero(n);
-      for (int i = 0; i < kNumFurParams; ++i) g[set](i) = scale * jacobian(i) * kFurParamBounds[i].range();
-      if (b >= 0) g[set](kNumFurParams + b) = scale * px.ValueWithout(set, without);
-    }
-    const Eigen::MatrixXd cross = 0.5 * (g[0] * g[1].transpose() + g[1] * g[0].transpose());
+    const Eigen::MatrixXd cross = UnbiasedMeanOuter(px, without, exposure[px.view], b >= 0 ? kNumFurParams + b : -1, n);
     if (!cross.allFinite() || !std::isfinite(target_variance[j])) continue;
     const double w = metric_weight[j] * sampling_weight;
     *curvature += w * cross;

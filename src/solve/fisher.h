@@ -118,9 +118,6 @@ struct FisherPixel {
     Vector jacobian = Vector::Zero();
   };
   std::array<std::array<GroupSum, kFisherGroups>, 2> groups{};
-  // A set's mean value and derivative without path group `group` (-1: all).
-  double ValueWithout(int set, int group) const;
-  Vector JacobianWithout(int set, int group) const;
 
   // From each set's path contributions (ReplayPath's path_values).
   static FisherPixel FromSets(int view, const std::vector<ceres::Jet<double, kNumFurParams>>& a,
@@ -128,6 +125,14 @@ struct FisherPixel {
   // One set of independent paths split into its two halves.
   static FisherPixel FromHalves(int view, const std::vector<ceres::Jet<double, kNumFurParams>>& paths);
 };
+
+// A pixel's E[g] E[g]^T without bias, g = scale dI/dp in range units (and
+// scale I in row exposure_row, -1: none; `rows` rows): the products of
+// distinct path groups' sums over both sets, (S S^T - sum_g s_g s_g^T) /
+// (N^2 - sum_g n_g^2), group `without` of both sets left out (-1: none).
+// Every pair of groups counts, not only pairs across the sets: that halves
+// the noise of the product of two errors. NaN without two paths.
+Eigen::MatrixXd UnbiasedMeanOuter(const FisherPixel& px, int without, double scale, int exposure_row, int rows);
 
 // H, M and F over the ten parameters and one row per fitted exposure group.
 struct FisherSums {
