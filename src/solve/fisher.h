@@ -11,10 +11,10 @@
 // loss can reach at best. With w_j = 1 / v_j it is the Cramér–Rao bound F^-1,
 // F = sum_j X_j / v_j, of any unbiased estimate: "cramer_rao".
 //
-// E[g] E[g]^T comes without the replayed Jacobians' noise from two
-// independent path sets per pixel: (g1 g2^T + g2 g1^T) / 2 is unbiased for
-// it, while g1 g1^T overstates it by g1's own covariance
-// (cost/jacobian_noise.h). A fitted exposure is a nuisance parameter: its
+// E[g] E[g]^T comes without the replayed Jacobians' noise from products of
+// independent paths only: the pixel's paths (two sets) fall into 2K groups
+// and the products of distinct groups' sums are unbiased for it, while
+// g g^T overstates it by g's own covariance (cost/jacobian_noise.h). A fitted exposure is a nuisance parameter: its
 // log is an extra row (d(s I)/d log s = s I), and the parameters' bounds are
 // those of the full inverse, with the exposures marginalised out.
 // Everything is in units of each parameter's bound range.
