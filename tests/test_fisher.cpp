@@ -145,10 +145,11 @@ TEST(FisherBounds, ThePriorOfAWellWeightedLossIsTheVanTreesBound) {
 
 TEST(FisherBounds, TheJackknifeSdIsTheBoundsScatterOverIndependentSums) {
   // 16 independent groups of information along alpha, each F / 16 times
-  // (1 + 0.4 z), the replicates twice the sums over the halves that
-  // HalfOfTheGroups keeps: over 2000 independent sets, the mean jackknife sd
-  // of the bound against the sd of the bound itself. Both are estimated: the
-  // tolerance is four times their combined standard error.
+  // (1 + 0.4 z), the replicates the sums without one group: over 2000
+  // independent sets, the mean jackknife sd of the bound against the sd of
+  // the bound itself. Both are estimated: the tolerance is four times their
+  // combined standard error (the jackknife's own bias is of second order
+  // here, the bound nearly linear in the noise).
   std::mt19937 rng(11);
   std::normal_distribution<double> normal;
   std::array<double, kNumFurParams> d;
@@ -163,13 +164,7 @@ TEST(FisherBounds, TheJackknifeSdIsTheBoundsScatterOverIndependentSums) {
       group.back()(kAlpha, kAlpha) = 400.0 / k * (1.0 + 0.4 * normal(rng));
       sum += group.back();
     }
-    for (int r = 0; r < kFisherHalves; ++r) {
-      Eigen::MatrixXd half = Eigen::MatrixXd::Zero(kNumFurParams, kNumFurParams);
-      for (int g = 0; g < k; ++g) {
-        if (!(HalfOfTheGroups(r) >> g & 1u)) half += 2.0 * group[g];
-      }
-      without.push_back(half);
-    }
+    for (int g = 0; g < k; ++g) without.push_back((sum - group[g]) * double(k) / double(k - 1));
     const FisherBounds b = JackknifedBounds(sum, sum, without, without, {});
     ASSERT_TRUE(b.percent[kAlpha] && b.percent_sd[kAlpha]);
     bounds.push_back(*b.percent[kAlpha]);
@@ -203,16 +198,16 @@ TEST(FisherPixel, TheMeanOuterProductCountsOnlyDistinctPaths) {
   for (Jet& j : b) j.a = 2.0, j.v.setConstant(0.5);
   FisherPixel px = FisherPixel::FromSets(0, a, b);
   const double ra = kFurParamBounds[kAlpha].range(), rg = kFurParamBounds[kG].range();
-  for (uint32_t without : {0u, 1u << 3}) {
+  for (int without : {-1, 3}) {
     const Eigen::MatrixXd m = UnbiasedMeanOuter(px, without, 3.0, kNumFurParams, kNumFurParams + 1);
     EXPECT_NEAR(m(kAlpha, kG), 1.5 * ra * 1.5 * rg, 1e-9);
     EXPECT_NEAR(m(kNumFurParams, kNumFurParams), 36.0, 1e-9);
   }
   // Two paths, values 1 and 3, one per set: their product 3, never 1^2 or 3^2.
   px = FisherPixel::FromSets(0, std::vector<Jet>{Jet(1.0)}, std::vector<Jet>{Jet(3.0)});
-  EXPECT_NEAR(UnbiasedMeanOuter(px, 0u, 1.0, kNumFurParams, kNumFurParams + 1)(kNumFurParams, kNumFurParams), 3.0, 1e-12);
+  EXPECT_NEAR(UnbiasedMeanOuter(px, -1, 1.0, kNumFurParams, kNumFurParams + 1)(kNumFurParams, kNumFurParams), 3.0, 1e-12);
   // Without group 0 (both paths) nothing is left.
-  EXPECT_TRUE(std::isnan(UnbiasedMeanOuter(px, 1u, 1.0, -1, kNumFurParams)(0, 0)));
+  EXPECT_TRUE(std::isnan(UnbiasedMeanOuter(px, 0, 1.0, -1, kNumFurParams)(0, 0)));
 }
 
 TEST(FisherBounds, AnExposureIsMarginalisedOut) {

@@ -286,27 +286,18 @@ FisherBounds SandwichBounds(const Eigen::MatrixXd& curvature, const Eigen::Matri
   return b;
 }
 
-uint32_t HalfOfTheGroups(int replicate) {
-  std::array<int, kFisherGroups> order;
-  for (int g = 0; g < kFisherGroups; ++g) order[g] = g;
-  Rng rng(HashSeed(0x4a1f, {uint64_t(replicate)}));
-  for (int g = kFisherGroups - 1; g > 0; --g) std::swap(order[g], order[std::min(g, int(rng.Uniform() * (g + 1)))]);
-  uint32_t mask = 0;
-  for (int g = 0; g < kFisherGroups / 2; ++g) mask |= 1u << order[g];
-  return mask;
-}
-
 FisherBounds JackknifedBounds(const Eigen::MatrixXd& curvature, const Eigen::MatrixXd& spread,
-                              const std::vector<Eigen::MatrixXd>& curvature_half,
-                              const std::vector<Eigen::MatrixXd>& spread_half, const std::vector<int>& fixed) {
-  CHECK_EQ(curvature_half.size(), spread_half.size());
+                              const std::vector<Eigen::MatrixXd>& curvature_without,
+                              const std::vector<Eigen::MatrixXd>& spread_without, const std::vector<int>& fixed) {
+  CHECK_EQ(curvature_without.size(), spread_without.size());
   FisherBounds b = SandwichBounds(curvature, spread, fixed);
-  const size_t k = curvature_half.size();
+  const size_t k = curvature_without.size();
   if (k < 2) return b;
+  const double scale = double(k) / double(k - 1);
   std::array<std::vector<double>, kNumFurParams> replicates;
   std::array<bool, kNumFurParams> lost{};
   for (size_t batch = 0; batch < k; ++batch) {
-    const FisherBounds without = SandwichBounds(curvature_half[batch], spread_half[batch], fixed);
+    const FisherBounds without = SandwichBounds(curvature_without[batch], spread_without[batch], fixed);
     for (int i = 0; i < kNumFurParams; ++i) {
       if (without.percent[i]) {
         replicates[i].push_back(*without.percent[i]);
@@ -320,18 +311,18 @@ FisherBounds JackknifedBounds(const Eigen::MatrixXd& curvature, const Eigen::Mat
     double mean = 0.0, squares = 0.0;
     for (double r : replicates[i]) mean += r / double(k);
     for (double r : replicates[i]) squares += (r - mean) * (r - mean);
-    b.percent_sd[i] = std::sqrt(squares / double(k));
+    b.percent_sd[i] = std::sqrt(squares / scale);
     b.resolved[i] = *b.percent_sd[i] <= kResolvedRelativeSd * *b.percent[i];
   }
   return b;
 }
 
 FisherBounds LossBounds(const FisherSums& s, const std::vector<int>& fixed) {
-  return JackknifedBounds(s.curvature, s.spread, s.curvature_half, s.spread_half, fixed);
+  return JackknifedBounds(s.curvature, s.spread, s.curvature_without, s.spread_without, fixed);
 }
 
 FisherBounds EfficientBounds(const FisherSums& s, const std::vector<int>& fixed) {
-  return JackknifedBounds(s.efficient, s.efficient, s.efficient_half, s.efficient_half, fixed);
+  return JackknifedBounds(s.efficient, s.efficient, s.efficient_without, s.efficient_without, fixed);
 }
 
 FisherPixel FisherPixel::FromSets(int view, const std::vector<Jet10>& a, const std::vector<Jet10>& b) {
@@ -347,14 +338,14 @@ namespace {
 
 }  // namespace
 
-Eigen::MatrixXd UnbiasedMeanOuter(const FisherPixel& px, uint32_t leave_out, double scale, int exposure_row, int n) {
+Eigen::MatrixXd UnbiasedMeanOuter(const FisherPixel& px, int without, double scale, int exposure_row, int n) {
   Eigen::VectorXd sum = Eigen::VectorXd::Zero(n), z(n);
   Eigen::MatrixXd squares = Eigen::MatrixXd::Zero(n, n);
   double count = 0.0, count_squares = 0.0;
   for (int set = 0; set < 2; ++set) {
     for (int g = 0; g < kFisherGroups; ++g) {
       const FisherPixel::GroupSum& group = px.groups[set][g];
-      if ((leave_out >> g & 1u) || group.n == 0) continue;
+      if (g == without || group.n == 0) continue;
       z.setZero();
       for (int i = 0; i < kNumFurParams; ++i) z(i) = scale * group.jacobian(i) * kFurParamBounds[i].range();
       if (exposure_row >= 0) z(exposure_row) = scale * group.value;
@@ -371,18 +362,18 @@ Eigen::MatrixXd UnbiasedMeanOuter(const FisherPixel& px, uint32_t leave_out, dou
 
 namespace {
 
-// Adds every pixel's terms to H, M and F, each pixel's paths without the
-// groups of the mask `leave_out`.
+// Adds every pixel's terms to H, M and F, each pixel's paths without group
+// `without` (-1: all paths).
 void AddPixelTerms(const Experiment& e, const std::vector<FisherPixel>& pixels, const Exposures& exposure,
                    const std::vector<double>& target_variance, const std::vector<double>& metric_weight,
-                   double sampling_weight, double variance_floor, uint32_t leave_out, Eigen::MatrixXd* curvature,
+                   double sampling_weight, double variance_floor, int without, Eigen::MatrixXd* curvature,
                    Eigen::MatrixXd* spread, Eigen::MatrixXd* efficient, int* floored) {
   const ExposureBlocks blocks(e, exposure);
   const int n = int(curvature->rows());
   for (size_t j = 0; j < pixels.size(); ++j) {
     const FisherPixel& px = pixels[j];
     const int b = blocks.IndexOf(e, px.view);
-    const Eigen::MatrixXd cross = UnbiasedMeanOuter(px, leave_out, exposure[px.view], b >= 0 ? kNumFurParams + b : -1, n);
+    const Eigen::MatrixXd cross = UnbiasedMeanOuter(px, without, exposure[px.view], b >= 0 ? kNumFurParams + b : -1, n);
     if (!cross.allFinite() || !std::isfinite(target_variance[j])) continue;
     const double w = metric_weight[j] * sampling_weight;
     *curvature += w * cross;
@@ -412,13 +403,13 @@ FisherSums SumFisher(const Experiment& e, const std::vector<FisherPixel>& pixels
     std::nth_element(positive.begin(), positive.begin() + positive.size() / 2, positive.end());
     s.variance_floor = kVarianceFloorFraction * positive[positive.size() / 2];
   }
-  AddPixelTerms(e, pixels, exposure, target_variance, metric_weight, sampling_weight, s.variance_floor, 0u,
+  AddPixelTerms(e, pixels, exposure, target_variance, metric_weight, sampling_weight, s.variance_floor, -1,
                 &s.curvature, &s.spread, &s.efficient, &s.floored);
-  s.curvature_half = s.spread_half = s.efficient_half =
-      std::vector<Eigen::MatrixXd>(kFisherHalves, Eigen::MatrixXd::Zero(n, n));
-  for (int r = 0; r < kFisherHalves; ++r) {
-    AddPixelTerms(e, pixels, exposure, target_variance, metric_weight, sampling_weight, s.variance_floor,
-                  HalfOfTheGroups(r), &s.curvature_half[r], &s.spread_half[r], &s.efficient_half[r], nullptr);
+  s.curvature_without = s.spread_without = s.efficient_without =
+      std::vector<Eigen::MatrixXd>(kFisherGroups, Eigen::MatrixXd::Zero(n, n));
+  for (int group = 0; group < kFisherGroups; ++group) {
+    AddPixelTerms(e, pixels, exposure, target_variance, metric_weight, sampling_weight, s.variance_floor, group,
+                  &s.curvature_without[group], &s.spread_without[group], &s.efficient_without[group], nullptr);
   }
   return s;
 }

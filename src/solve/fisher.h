@@ -67,12 +67,8 @@ inline constexpr double kUndeterminedShare = 1e-4;
 // log (a factor e^10): too weak to matter where the images inform it.
 inline constexpr double kBoxPriorInformation = 12.0;
 inline constexpr double kExposurePriorInformation = 0.01;
-// Path groups of the jackknife, and its replicates: each the sums over a
-// half of the groups (the delete-half jackknife, which unlike the
-// delete-one stays consistent for a bound that is not smooth in the data,
-// as where a clipped eigenvalue crosses 0).
+// Path groups of the jackknife.
 inline constexpr int kFisherGroups = 16;
-inline constexpr int kFisherHalves = 16;
 // A bound is resolved when its jackknife sd is at most this share of it.
 inline constexpr double kResolvedRelativeSd = 0.25;
 
@@ -133,18 +129,16 @@ struct FisherPixel {
 // A pixel's E[g] E[g]^T without bias, g = scale dI/dp in range units (and
 // scale I in row exposure_row, -1: none; `rows` rows): the products of
 // distinct path groups' sums over both sets, (S S^T - sum_g s_g s_g^T) /
-// (N^2 - sum_g n_g^2), the groups of the mask `leave_out` (bit g: group g
-// of both sets) left out.
+// (N^2 - sum_g n_g^2), group `without` of both sets left out (-1: none).
 // Every pair of groups counts, not only pairs across the sets: that halves
 // the noise of the product of two errors. NaN without two paths.
-Eigen::MatrixXd UnbiasedMeanOuter(const FisherPixel& px, uint32_t leave_out, double scale, int exposure_row, int rows);
+Eigen::MatrixXd UnbiasedMeanOuter(const FisherPixel& px, int without, double scale, int exposure_row, int rows);
 
 // H, M and F over the ten parameters and one row per fitted exposure group.
 struct FisherSums {
   Eigen::MatrixXd curvature, spread, efficient;
-  // The same sums over the paths of half of the groups, replicate r's half
-  // HalfOfTheGroups(r), with the same targets' variances and weights.
-  std::vector<Eigen::MatrixXd> curvature_half, spread_half, efficient_half;
+  // The same sums with path group b left out of every pixel (the jackknife's).
+  std::vector<Eigen::MatrixXd> curvature_without, spread_without, efficient_without;
   int floored = 0;              // pixels whose target variance was raised to the floor in F
   double variance_floor = 0.0;  // kVarianceFloorFraction of the median positive target variance
 };
@@ -156,15 +150,11 @@ FisherSums SumFisher(const Experiment& e, const std::vector<FisherPixel>& pixels
                      const std::vector<double>& target_variance, const std::vector<double>& metric_weight,
                      double sampling_weight);
 
-// The mask of the groups replicate r leaves out: half of them, drawn.
-uint32_t HalfOfTheGroups(int replicate);
-// SandwichBounds of the sums, with each bound's sd from the replicates' sums
-// over half of the groups and its resolution. For d = K/2 of K groups left
-// out the delete-d jackknife's variance, (K - d) / (d R) sum_r (b_r - mean)^2,
-// is the replicates' mean squared deviation.
+// SandwichBounds of the sums, with each bound's delete-one-group jackknife sd
+// over the replicates (the sums without one path group) and its resolution.
 FisherBounds JackknifedBounds(const Eigen::MatrixXd& curvature, const Eigen::MatrixXd& spread,
-                              const std::vector<Eigen::MatrixXd>& curvature_half,
-                              const std::vector<Eigen::MatrixXd>& spread_half, const std::vector<int>& fixed);
+                              const std::vector<Eigen::MatrixXd>& curvature_without,
+                              const std::vector<Eigen::MatrixXd>& spread_without, const std::vector<int>& fixed);
 // The sandwich ("bound") and the Cramér–Rao ("cramer_rao") bounds of the sums.
 FisherBounds LossBounds(const FisherSums& sums, const std::vector<int>& fixed);
 FisherBounds EfficientBounds(const FisherSums& sums, const std::vector<int>& fixed);
