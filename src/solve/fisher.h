@@ -14,8 +14,8 @@
 // E[g] E[g]^T comes without the replayed Jacobians' noise from products of
 // independent paths only: the pixel's paths (two sets) fall into 2K groups
 // and the products of distinct groups' sums are unbiased for it, while
-// g g^T overstates it by g's own covariance (cost/jacobian_noise.h). A fitted exposure is a nuisance parameter: its
-// log is an extra row (d(s I)/d log s = s I), and the parameters' bounds are
+// g g^T overstates it by g's own covariance (cost/jacobian_noise.h). A
+// fitted exposure is a nuisance parameter: its log is an extra row (d(s I)/d log s = s I), and the parameters' bounds are
 // those of the full inverse, with the exposures marginalised out.
 // Everything is in units of each parameter's bound range.
 //
