@@ -338,53 +338,70 @@ namespace {
 
 }  // namespace
 
-Eigen::MatrixXd UnbiasedMeanOuter(const FisherPixel& px, int without, double scale, int exposure_row, int n) {
-  Eigen::VectorXd sum = Eigen::VectorXd::Zero(n), z(n);
-  Eigen::MatrixXd squares = Eigen::MatrixXd::Zero(n, n);
-  double count = 0.0, count_squares = 0.0;
-  for (int set = 0; set < 2; ++set) {
-    for (int g = 0; g < kFisherGroups; ++g) {
-      const FisherPixel::GroupSum& group = px.groups[set][g];
-      if (g == without || group.n == 0) continue;
-      z.setZero();
-      for (int i = 0; i < kNumFurParams; ++i) z(i) = scale * group.jacobian(i) * kFurParamBounds[i].range();
-      if (exposure_row >= 0) z(exposure_row) = scale * group.value;
-      sum += z;
-      squares += z * z.transpose();
-      count += group.n;
-      count_squares += double(group.n) * group.n;
-    }
-  }
-  const double pairs = count * count - count_squares;
-  if (!(pairs > 0.0)) return Eigen::MatrixXd::Constant(n, n, std::numeric_limits<double>::quiet_NaN());
-  return (sum * sum.transpose() - squares) / pairs;
-}
-
 namespace {
 
-// Adds every pixel's terms to H, M and F, each pixel's paths without group
-// `without` (-1: all paths).
-void AddPixelTerms(const Experiment& e, const std::vector<FisherPixel>& pixels, const Exposures& exposure,
-                   const std::vector<double>& target_variance, const std::vector<double>& metric_weight,
-                   double sampling_weight, double variance_floor, int without, Eigen::MatrixXd* curvature,
-                   Eigen::MatrixXd* spread, Eigen::MatrixXd* efficient, int* floored) {
-  const ExposureBlocks blocks(e, exposure);
-  const int n = int(curvature->rows());
-  for (size_t j = 0; j < pixels.size(); ++j) {
-    const FisherPixel& px = pixels[j];
-    const int b = blocks.IndexOf(e, px.view);
-    const Eigen::MatrixXd cross = UnbiasedMeanOuter(px, without, exposure[px.view], b >= 0 ? kNumFurParams + b : -1, n);
-    if (!cross.allFinite() || !std::isfinite(target_variance[j])) continue;
-    const double w = metric_weight[j] * sampling_weight;
-    *curvature += w * cross;
-    *spread += (w * metric_weight[j] * target_variance[j]) * cross;
-    const double v = std::max(target_variance[j], variance_floor);
-    if (floored && v > target_variance[j]) ++*floored;
-    if (v > 0.0) *efficient += (sampling_weight / v) * cross;
+// A pixel's path groups in range units (z_g, n_g over both sets) and their
+// totals, from which each left-out group's product costs O(rows^2).
+struct GroupTotals {
+  std::array<Eigen::VectorXd, 2 * kFisherGroups> z;
+  std::array<double, 2 * kFisherGroups> n{};
+  Eigen::VectorXd sum;
+  Eigen::MatrixXd squares;
+  double count = 0.0, count_squares = 0.0;
+
+  GroupTotals(const FisherPixel& px, double scale, int exposure_row, int rows)
+      : sum(Eigen::VectorXd::Zero(rows)), squares(Eigen::MatrixXd::Zero(rows, rows)) {
+    for (int set = 0; set < 2; ++set) {
+      for (int g = 0; g < kFisherGroups; ++g) {
+        const FisherPixel::GroupSum& group = px.groups[set][g];
+        Eigen::VectorXd& v = z[set * kFisherGroups + g];
+        v = Eigen::VectorXd::Zero(rows);
+        for (int i = 0; i < kNumFurParams; ++i) v(i) = scale * group.jacobian(i) * kFurParamBounds[i].range();
+        if (exposure_row >= 0) v(exposure_row) = scale * group.value;
+        n[set * kFisherGroups + g] = group.n;
+        sum += v;
+        squares += v * v.transpose();
+        count += group.n;
+        count_squares += double(group.n) * group.n;
+      }
+    }
   }
+
+  Eigen::MatrixXd Outer(int without) const {
+    Eigen::VectorXd s = sum;
+    Eigen::MatrixXd q = squares;
+    double c = count, c2 = count_squares;
+    if (without >= 0) {
+      for (int k : {without, kFisherGroups + without}) {
+        s -= z[k];
+        q -= z[k] * z[k].transpose();
+        c -= n[k];
+        c2 -= n[k] * n[k];
+      }
+    }
+    const double pairs = c * c - c2;
+    if (!(pairs > 0.0)) return Eigen::MatrixXd::Constant(q.rows(), q.cols(), std::numeric_limits<double>::quiet_NaN());
+    return (s * s.transpose() - q) / pairs;
+  }
+};
+
+// Adds pixel j's terms to H, M and F: `cross` its E[g] E[g]^T.
+void AddPixelTerm(const Eigen::MatrixXd& cross, double weight, double target_variance, double sampling_weight,
+                  double variance_floor, Eigen::MatrixXd* curvature, Eigen::MatrixXd* spread,
+                  Eigen::MatrixXd* efficient, int* floored) {
+  const double w = weight * sampling_weight;
+  *curvature += w * cross;
+  *spread += (w * weight * target_variance) * cross;
+  const double v = std::max(target_variance, variance_floor);
+  if (floored && v > target_variance) ++*floored;
+  if (v > 0.0) *efficient += (sampling_weight / v) * cross;
 }
 
 }  // namespace
+
+Eigen::MatrixXd UnbiasedMeanOuter(const FisherPixel& px, int without, double scale, int exposure_row, int n) {
+  return GroupTotals(px, scale, exposure_row, n).Outer(without);
+}
 
 FisherSums SumFisher(const Experiment& e, const std::vector<FisherPixel>& pixels, const Exposures& exposure,
                      const std::vector<double>& target_variance, const std::vector<double>& metric_weight,
@@ -403,13 +420,23 @@ FisherSums SumFisher(const Experiment& e, const std::vector<FisherPixel>& pixels
     std::nth_element(positive.begin(), positive.begin() + positive.size() / 2, positive.end());
     s.variance_floor = kVarianceFloorFraction * positive[positive.size() / 2];
   }
-  AddPixelTerms(e, pixels, exposure, target_variance, metric_weight, sampling_weight, s.variance_floor, -1,
-                &s.curvature, &s.spread, &s.efficient, &s.floored);
   s.curvature_without = s.spread_without = s.efficient_without =
       std::vector<Eigen::MatrixXd>(kFisherGroups, Eigen::MatrixXd::Zero(n, n));
-  for (int group = 0; group < kFisherGroups; ++group) {
-    AddPixelTerms(e, pixels, exposure, target_variance, metric_weight, sampling_weight, s.variance_floor, group,
-                  &s.curvature_without[group], &s.spread_without[group], &s.efficient_without[group], nullptr);
+  const ExposureBlocks blocks(e, exposure);
+  for (size_t j = 0; j < pixels.size(); ++j) {
+    if (!std::isfinite(target_variance[j])) continue;
+    const int b = blocks.IndexOf(e, pixels[j].view);
+    const GroupTotals totals(pixels[j], exposure[pixels[j].view], b >= 0 ? kNumFurParams + b : -1, n);
+    const Eigen::MatrixXd cross = totals.Outer(-1);
+    if (!cross.allFinite()) continue;
+    AddPixelTerm(cross, metric_weight[j], target_variance[j], sampling_weight, s.variance_floor, &s.curvature,
+                 &s.spread, &s.efficient, &s.floored);
+    for (int group = 0; group < kFisherGroups; ++group) {
+      const Eigen::MatrixXd without = totals.Outer(group);
+      if (!without.allFinite()) continue;
+      AddPixelTerm(without, metric_weight[j], target_variance[j], sampling_weight, s.variance_floor,
+                   &s.curvature_without[group], &s.spread_without[group], &s.efficient_without[group], nullptr);
+    }
   }
   return s;
 }
