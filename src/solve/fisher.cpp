@@ -27,12 +27,11 @@ using json = nlohmann::json;
 // Seeds of the two path sets and of the pixel draw (streams of their own).
 constexpr uint64_t kSetA = 0xa, kSetB = 0xb, kDraw = 0x51;
 
-// Welford over the contributions of paths [begin, end): mean, sum of squared
-// deviations, mean derivative.
+// Welford over the contributions of paths [begin, end): mean and sum of
+// squared deviations; and the sums of each path group.
 struct PathMoments {
   int n = 0;
   double mean = 0.0, m2 = 0.0;
-  FisherPixel::Vector jacobian = FisherPixel::Vector::Zero();
   std::array<FisherPixel::GroupSum, kFisherGroups> groups{};
 };
 PathMoments MomentsOf(const std::vector<Jet10>& paths, size_t begin, size_t end) {
@@ -42,7 +41,6 @@ PathMoments MomentsOf(const std::vector<Jet10>& paths, size_t begin, size_t end)
     const double delta = paths[k].a - m.mean;
     m.mean += delta / m.n;
     m.m2 += delta * (paths[k].a - m.mean);
-    m.jacobian += (paths[k].v - m.jacobian) / m.n;
     FisherPixel::GroupSum& g = m.groups[(k - begin) % kFisherGroups];
     ++g.n;
     g.value += paths[k].a;
@@ -55,7 +53,6 @@ FisherPixel FromMoments(int view, const PathMoments& a, const PathMoments& b) {
   FisherPixel px;
   px.view = view;
   px.value = {a.mean, b.mean};
-  px.jacobian = {a.jacobian, b.jacobian};
   px.groups = {a.groups, b.groups};
   const int dof = std::max(0, a.n - 1) + std::max(0, b.n - 1);
   px.path_variance = dof > 0 ? (a.m2 + b.m2) / dof : 0.0;
@@ -71,13 +68,16 @@ Eigen::MatrixXd Block(const Eigen::MatrixXd& m, const std::vector<int>& rows) {
   return b;
 }
 
+// Eigenvalues at most this carry no usable information.
+double EigenFloor(const Eigen::VectorXd& values) { return kRelativeEigenFloor * std::max(values.maxCoeff(), 0.0); }
+
 // The nearest positive semi-definite matrix (negative eigenvalues set to 0),
 // and whether any eigenvalue was at most the floor: a direction of no
 // usable information.
 Eigen::MatrixXd PositivePart(const Eigen::MatrixXd& m, bool* blind) {
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(m);
   const Eigen::VectorXd& values = eigen.eigenvalues();
-  const double floor = kRelativeEigenFloor * std::max(values.maxCoeff(), 0.0);
+  const double floor = EigenFloor(values);
   if (blind) *blind = !(values.minCoeff() > floor);
   return eigen.eigenvectors() * values.cwiseMax(0.0).asDiagonal() * eigen.eigenvectors().transpose();
 }
@@ -87,7 +87,7 @@ Eigen::MatrixXd PositivePart(const Eigen::MatrixXd& m, bool* blind) {
 Eigen::MatrixXd PseudoInverse(const Eigen::MatrixXd& h, Eigen::VectorXd* dropped_share) {
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(h);
   const Eigen::VectorXd& values = eigen.eigenvalues();
-  const double floor = kRelativeEigenFloor * std::max(values.maxCoeff(), 0.0);
+  const double floor = EigenFloor(values);
   Eigen::MatrixXd inverse = Eigen::MatrixXd::Zero(h.rows(), h.cols());
   *dropped_share = Eigen::VectorXd::Zero(h.rows());
   for (int k = 0; k < values.size(); ++k) {
@@ -112,7 +112,7 @@ Eigen::MatrixXd PseudoInverse(const Eigen::MatrixXd& h, Eigen::VectorXd* dropped
 Eigen::MatrixXd WithPrior(const Eigen::MatrixXd& h, const Eigen::MatrixXd& m, int n, double prior_information) {
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(h);
   const Eigen::VectorXd& values = eigen.eigenvalues();
-  const double floor = kRelativeEigenFloor * std::max(values.maxCoeff(), 0.0);
+  const double floor = EigenFloor(values);
   std::vector<int> kept;
   for (int k = 0; k < values.size(); ++k) {
     if (values(k) > floor && floor > 0.0) kept.push_back(k);
@@ -336,10 +336,6 @@ FisherPixel FisherPixel::FromHalves(int view, const std::vector<Jet10>& paths) {
 
 namespace {
 
-}  // namespace
-
-namespace {
-
 // A pixel's path groups in range units (z_g, n_g over both sets) and their
 // totals, from which each left-out group's product costs O(rows^2).
 struct GroupTotals {
@@ -408,7 +404,8 @@ FisherSums SumFisher(const Experiment& e, const std::vector<FisherPixel>& pixels
                      double sampling_weight) {
   CHECK_EQ(pixels.size(), target_variance.size());
   CHECK_EQ(pixels.size(), metric_weight.size());
-  const int n = kNumFurParams + int(ExposureBlocks(e, exposure).log_value.size());
+  const ExposureBlocks blocks(e, exposure);
+  const int n = kNumFurParams + int(blocks.log_value.size());
   FisherSums s;
   s.curvature = s.spread = s.efficient = Eigen::MatrixXd::Zero(n, n);
   // The floor keeps a pixel with (next to) no noise from dominating F.
@@ -422,7 +419,6 @@ FisherSums SumFisher(const Experiment& e, const std::vector<FisherPixel>& pixels
   }
   s.curvature_without = s.spread_without = s.efficient_without =
       std::vector<Eigen::MatrixXd>(kFisherGroups, Eigen::MatrixXd::Zero(n, n));
-  const ExposureBlocks blocks(e, exposure);
   for (size_t j = 0; j < pixels.size(); ++j) {
     if (!std::isfinite(target_variance[j])) continue;
     const int b = blocks.IndexOf(e, pixels[j].view);

@@ -15,8 +15,9 @@
 // independent paths only: the pixel's paths (two sets) fall into 2K groups
 // and the products of distinct groups' sums are unbiased for it, while
 // g g^T overstates it by g's own covariance (cost/jacobian_noise.h). A
-// fitted exposure is a nuisance parameter: its log is an extra row (d(s I)/d log s = s I), and the parameters' bounds are
-// those of the full inverse, with the exposures marginalised out.
+// fitted exposure is a nuisance parameter: its log is an extra row
+// (d(s I)/d log s = s I), and the parameters' bounds are those of the full
+// inverse, with the exposures marginalised out.
 // Everything is in units of each parameter's bound range.
 //
 // Two safeguards against the cross estimator's noise (docs/fisher.md): the
@@ -108,10 +109,10 @@ FisherBounds SandwichBounds(const Eigen::MatrixXd& curvature, const Eigen::Matri
 struct FisherPixel {
   using Vector = Eigen::Matrix<double, kNumFurParams, 1>;
   int view = 0;
-  std::array<double, 2> value{};                         // I of each set
-  std::array<Vector, 2> jacobian{Vector::Zero(), Vector::Zero()};  // dI/dp of each set
-  double path_variance = 0.0;  // one path's value, pooled about each set's mean
-  // Per set, the sums over each path group (path k in group k % K).
+  std::array<double, 2> value{};  // I of each set
+  double path_variance = 0.0;     // one path's value, pooled about each set's mean
+  // Per set, the sums of value and dI/dp over each path group (path k in
+  // group k % K): what the information is made of.
   struct GroupSum {
     int n = 0;
     double value = 0.0;
