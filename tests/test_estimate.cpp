@@ -409,6 +409,48 @@ TEST_F(EstimateTest, GrowingSubsetsStartSmallNeverShrinkAndLowerTheError) {
   EXPECT_LE(sizes.back(), 30);
 }
 
+// --lm-refine-pixels: after the outer iterations, one more on every covered
+// pixel (more than the pool asked), with its own paths, from the tail
+// average; the estimate is where it ends. The history's last row is the
+// refinement's start (the tail average), and the refined estimate is closer
+// to the truth than that start.
+TEST_F(EstimateTest, RefinementSolvesOnEveryPixelFromTheTailAverageAndEndsCloser) {
+  const FurParams<double> init = TruthExcept({{kKappa, 0.55}, {kSigmaCA, 1.5}});
+  const nlohmann::json r =
+      Estimate("refine", init,
+               "-v --solver lm --fix " + FixAllBut({kKappa, kSigmaCA}) +
+                   " --lm-outer 4 --lm-settle-window 0 --lm-pixels 20 --lm-spp 32 --lm-deriv-spp 8"
+                   " --lm-refine-pixels 1000000 --lm-refine-spp 64 --lm-refine-deriv-spp 32 --lm-refine-inner 5");
+  EXPECT_EQ(r["settings"]["lm_refine_pixels"], 1000000);
+  EXPECT_EQ(r["settings"]["lm_refine_spp"], 64);
+  EXPECT_EQ(r["iterations"], 5);
+  const size_t covered_at = last_.err.find(" covered pixels");
+  ASSERT_NE(covered_at, std::string::npos) << last_.err;
+  const size_t from = last_.err.rfind(' ', covered_at - 1);
+  const int covered = std::stoi(last_.err.substr(from + 1, covered_at - from - 1));
+  std::vector<int> sizes;
+  std::istringstream err(last_.err);
+  for (std::string line; std::getline(err, line);) {
+    const size_t at = line.find("solving ");
+    if (at != std::string::npos && line.find("gradient noise") != std::string::npos) {
+      sizes.push_back(std::stoi(line.substr(at + 8)));
+    }
+  }
+  ASSERT_EQ(sizes.size(), 5u) << last_.err;
+  EXPECT_EQ(sizes.back(), covered);
+  EXPECT_GT(covered, 20);
+  const std::vector<std::vector<double>> rows = History(dir_ / "refine" / "history.csv");
+  ASSERT_EQ(rows.size(), 5u);
+  const FurParams<double> truth = SeedTruth(), refined = Params(r["params"]);
+  double start_error = 0.0, refined_error = 0.0;
+  for (int i : {kKappa, kSigmaCA}) {
+    const double range = kFurParamBounds[i].range();
+    start_error += std::pow((rows.back()[2 + i] - truth[i]) / range, 2);
+    refined_error += std::pow((refined[i] - truth[i]) / range, 2);
+  }
+  EXPECT_LT(refined_error, start_error);
+}
+
 // The norm test's statistic Var(g) / |g|^2 estimates the squared relative
 // error of a subset's gradient, which falls as 1 / pixels: its mean times the
 // pixels agrees between subsets of 6 and 24 pixels (within a factor 2.5 over

@@ -104,6 +104,42 @@ TEST(MemoryEstimate, RecordsScaleWithPixelsAndPaths) {
             std::string::npos);
 }
 
+// The refinement is a phase of its own, sized by its own pixels and paths,
+// and part of the estimate's memory only when asked for.
+TEST(MemoryEstimate, TheRefinementCountsItsOwnPixelsAndPaths) {
+  MemoryModel m;
+  m.threads = 2;
+  m.covered = 1000;
+  m.view_pixels = {64 * 64};
+  m.paths.bytes_per_path = 100;
+  m.paths.max_bytes_per_path = 150;
+  LmOptions lm;
+  lm.pixels = 1000;
+  lm.spp = 1000;
+  lm.deriv_spp = 200;
+  lm.refine_pixels = 4194304;
+  lm.refine_spp = 1000;
+  lm.refine_deriv_spp = 200;
+  const MemoryPhase refine = LmRefineMemory(m, lm);
+  EXPECT_NE(refine.Largest().what.find("--lm-refine-pixels 1000 x 1200 paths (--lm-refine-spp 1000 + "
+                                       "--lm-refine-deriv-spp 200)"),
+            std::string::npos)
+      << refine.Largest().what;
+  // The same records as an outer iteration of as many pixels and paths.
+  EXPECT_DOUBLE_EQ(refine.Largest().bytes, LmMemory(m, lm).Largest().bytes);
+  lm.refine_spp = 4000;
+  EXPECT_GT(LmRefineMemory(m, lm).Bytes(), 3.0 * refine.Bytes());
+
+  EstimateOptions o;
+  o.lm = lm;
+  MemoryEstimate with, without;
+  AddEstimateMemory(m, o, &with);
+  o.lm.refine_pixels = 0;
+  AddEstimateMemory(m, o, &without);
+  ASSERT_EQ(with.phases.size(), without.phases.size() + 1);
+  EXPECT_GT(with.Peak(), without.Peak());
+}
+
 TEST(PixelSamplerSubset, MoreThanThePoolUsesEachPixelOnce) {
   std::vector<PixelRef> pool;
   for (int i = 0; i < 10; ++i) pool.push_back({0, i, 0, 0.1 * i, 0.1 * i});

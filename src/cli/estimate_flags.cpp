@@ -88,6 +88,18 @@ void AddLmFlags(CLI::App& app, LmOptions* o) {
   app.add_option("--lm-explore-outer", o->explore_outer, "LM: outer iterations from each start of the global phase")
       ->check(CLI::Range(1, 1000));
   AddEnumOption(app, "--lm-sampling", &o->sampling, SamplingNames(), "LM pixel sampling: uniform (default) or balanced");
+  app.add_option("--lm-refine-pixels", o->refine_pixels,
+                 "LM: pixels of a last refinement from the tail average (more than the covered pixels: each once; 0: "
+                 "none)")
+      ->check(CLI::Range(0, 4194304));
+  app.add_option("--lm-refine-outer", o->refine_outer, "LM: outer iterations of the refinement")
+      ->check(CLI::Range(1, 1000));
+  app.add_option("--lm-refine-spp", o->refine_spp, "LM: value paths per pixel of the refinement")
+      ->check(CLI::Range(1, 1048576));
+  app.add_option("--lm-refine-deriv-spp", o->refine_deriv_spp, "LM: variation paths per pixel of the refinement")
+      ->check(CLI::Range(1, 1048576));
+  app.add_option("--lm-refine-inner", o->refine_inner, "LM: Ceres iterations per refinement subset")
+      ->check(CLI::Range(1, 1000));
 }
 
 void AddAdamFlags(CLI::App& app, AdamOptions* o) {

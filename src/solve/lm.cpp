@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include <ceres/ceres.h>
@@ -363,6 +364,38 @@ LmTrack ExploreStarts(const Experiment& e, const LmOptions& o, const PixelSample
   return std::move(tracks[best]);
 }
 
+// The refinement: from the tail average, outer iterations on a large subset
+// with their own paths; the estimate is where the last finished one ends.
+// Skipped, and the tail average kept, once interrupted or out of time.
+void Refine(const Experiment& e, const LmOptions& o, const PixelSampler& sampler, Rng& rng, uint64_t seed,
+            const Stopwatch& clock, double time_budget, int* k, LmTrack* track, SolveResult* result) {
+  LmOptions r = o;
+  r.spp = o.refine_spp;
+  r.deriv_spp = o.refine_deriv_spp;
+  r.inner = o.refine_inner;
+  for (int n = 0; n < o.refine_outer; ++n) {
+    if (Interrupted() || (time_budget > 0.0 && clock.Seconds() > time_budget)) return;
+    // On the whole image one iteration traces as much as some 40 outer ones: say so first.
+    std::fprintf(stderr, "lm refine: %d pixels x (%d + %d) paths, %d Ceres iterations...\n",
+                 std::min(o.refine_pixels, int(e.pool.size())), r.spp, r.deriv_spp, r.inner);
+    LmOuterStep step;
+    try {
+      step = LmOuterIteration(e, r, o.refine_pixels, sampler, rng, seed, *k, result->params, result->exposure,
+                              &result->notes);
+    } catch (const Interruption&) {
+      return;
+    }
+    track->history.push_back({clock.Seconds(), step.loss, result->params, step.exposure});
+    PrintProgress("lm refine", (*k)++, step.loss, clock.Seconds());
+    if (!step.finite) return;
+    result->params = step.step;
+    result->exposure = step.exposure;
+    ++result->iterations;
+    AddNote(&result->notes, "refined on " + std::to_string(step.pixels) + " pixels (outer iteration " +
+                                std::to_string(*k - 1) + ")");
+  }
+}
+
 }  // namespace
 
 std::vector<FurParams<double>> LmStarts(const FurParams<double>& init, const std::vector<int>& fixed, int count,
@@ -388,11 +421,12 @@ SolveResult SolveLm(const Experiment& e, const LmOptions& o, uint64_t seed, doub
                                : StartTrack(e, o, e.init);
   AdvanceTrack(e, o, sampler, rng, seed, o.max_outer - int(track.iterates.size()), "lm", clock, time_budget, &k,
                &track, &result.notes);
-  result.history = std::move(track.history);
-  result.iterations = int(track.iterates.size());
-  result.interrupted = Interrupted();
   result.params = TailAverage(track.iterates, e.init, e.fixed);
   result.exposure = TailAverageExposures(track.exposure_iterates, e.StartExposures());
+  result.iterations = int(track.iterates.size());
+  if (o.refine_pixels > 0) Refine(e, o, sampler, rng, seed, clock, time_budget, &k, &track, &result);
+  result.history = std::move(track.history);
+  result.interrupted = Interrupted();
   result.wall_seconds = clock.Seconds();
   return result;
 }

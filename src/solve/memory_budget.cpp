@@ -258,15 +258,33 @@ MemoryPhase TargetRenderMemory(const MemoryModel& m, int target_spp) {
   return p;
 }
 
-MemoryPhase LmMemory(const MemoryModel& m, const LmOptions& o) {
-  const double pixels = Drawn(m, o.pixels);
-  MemoryPhase p{"LM outer iteration", {}};
-  p.items.push_back(SolverRecords(m, "--lm-pixels", pixels, o.spp, "--lm-spp", o.deriv_spp, "--lm-deriv-spp"));
-  p.items.push_back({"--lm-pixels " + std::to_string(int(pixels)) + " residual blocks and Ceres' dense problem",
+namespace {
+
+// One LM subset's paths, residual blocks and the sampler.
+MemoryPhase LmSubsetMemory(const MemoryModel& m, const std::string& name, const std::string& pixels_flag,
+                           int requested, int spp, const std::string& spp_flag, int deriv_spp,
+                           const std::string& deriv_flag) {
+  const double pixels = Drawn(m, requested);
+  MemoryPhase p{name, {}};
+  p.items.push_back(SolverRecords(m, pixels_flag, pixels, spp, spp_flag, deriv_spp, deriv_flag));
+  p.items.push_back({pixels_flag + " " + std::to_string(int(pixels)) + " residual blocks and Ceres' dense problem",
                      pixels * kLmPixelBytes});
   p.items.push_back({"the pixel sampler", double(m.covered) * (sizeof(PixelRef) + sizeof(int))});
+  return p;
+}
+
+}  // namespace
+
+MemoryPhase LmMemory(const MemoryModel& m, const LmOptions& o) {
+  MemoryPhase p = LmSubsetMemory(m, "LM outer iteration", "--lm-pixels", o.pixels, o.spp, "--lm-spp", o.deriv_spp,
+                                 "--lm-deriv-spp");
   p.items.push_back({"--lm-outer " + std::to_string(o.max_outer) + " iterations' history", o.max_outer * kHistoryBytes});
   return p;
+}
+
+MemoryPhase LmRefineMemory(const MemoryModel& m, const LmOptions& o) {
+  return LmSubsetMemory(m, "LM refinement", "--lm-refine-pixels", o.refine_pixels, o.refine_spp, "--lm-refine-spp",
+                        o.refine_deriv_spp, "--lm-refine-deriv-spp");
 }
 
 MemoryPhase AdamMemory(const MemoryModel& m, const AdamOptions& o) {
@@ -358,6 +376,7 @@ void AddEstimateMemory(const MemoryModel& m, const EstimateOptions& o, MemoryEst
     est->phases.push_back(LmMemory(m, o.lm));
     // The global phase's judge (--lm-starts).
     if (o.lm.starts > 1) est->phases.push_back(ProbeMemory(m, {o.lm.explore_probe_pixels, o.lm.explore_probe_spp}));
+    if (o.lm.refine_pixels > 0) est->phases.push_back(LmRefineMemory(m, o.lm));
   }
   const EvaluationOptions& ev = o.evaluation;
   if (ev.render_initial) {

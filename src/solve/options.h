@@ -64,6 +64,17 @@ struct LmOptions {
   int explore_outer = 4;
   int explore_probe_pixels = 2048;  // the probe's (solve/probe.h): 512 x 128 misjudged the seed truth
   int explore_probe_spp = 256;
+  // > 0: a refinement last. `refine_outer` outer iterations on a subset of
+  // `refine_pixels` pixels (more than the pool: every covered pixel once),
+  // with their own paths and inner iterations, from the tail average; the
+  // estimate is where they end. The tail average of 128-pixel subsets sits
+  // 6-14 image bounds from a truth LM starts at; one solve on the whole
+  // image about 2 (docs/experiments/2026-12-18-estimator-budget.md).
+  int refine_pixels = 0;
+  int refine_outer = 1;
+  int refine_spp = 1024;
+  int refine_deriv_spp = 128;
+  int refine_inner = 10;
 };
 
 // Adam as the paper ran it (src/solve/adam.h).
