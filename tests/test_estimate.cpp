@@ -73,6 +73,19 @@ class EstimateTest : public testing::TempDirTest {
 
   static FurParams<double> Params(const nlohmann::json& j) { return FurParamsFromJson(j, "result"); }
 
+  // Each LM subset's residual blocks, from the last run's -v log.
+  std::vector<int> SubsetSizes() const {
+    std::vector<int> sizes;
+    std::istringstream err(last_.err);
+    for (std::string line; std::getline(err, line);) {
+      const size_t at = line.find("solving ");
+      if (at != std::string::npos && line.find("gradient noise") != std::string::npos) {
+        sizes.push_back(std::stoi(line.substr(at + 8)));
+      }
+    }
+    return sizes;
+  }
+
   testing::CommandResult last_;
 };
 
@@ -395,14 +408,7 @@ TEST_F(EstimateTest, GrowingSubsetsStartSmallNeverShrinkAndLowerTheError) {
                    " --lm-deriv-spp 8");
   EXPECT_LT(r["image_rel_mse"].get<double>(), r["init_image_rel_mse"].get<double>());
   EXPECT_EQ(r["settings"]["lm_start_pixels"], 4);
-  std::vector<int> sizes;
-  std::istringstream err(last_.err);
-  for (std::string line; std::getline(err, line);) {
-    const size_t at = line.find("solving ");
-    const size_t noise = line.find("gradient noise");
-    if (at == std::string::npos || noise == std::string::npos) continue;
-    sizes.push_back(std::stoi(line.substr(at + 8)));
-  }
+  const std::vector<int> sizes = SubsetSizes();
   ASSERT_EQ(sizes.size(), 6u) << last_.err;
   EXPECT_EQ(sizes.front(), 4);
   EXPECT_TRUE(std::is_sorted(sizes.begin(), sizes.end()));
@@ -428,14 +434,7 @@ TEST_F(EstimateTest, RefinementSolvesOnEveryPixelFromTheTailAverageAndEndsCloser
   ASSERT_NE(covered_at, std::string::npos) << last_.err;
   const size_t from = last_.err.rfind(' ', covered_at - 1);
   const int covered = std::stoi(last_.err.substr(from + 1, covered_at - from - 1));
-  std::vector<int> sizes;
-  std::istringstream err(last_.err);
-  for (std::string line; std::getline(err, line);) {
-    const size_t at = line.find("solving ");
-    if (at != std::string::npos && line.find("gradient noise") != std::string::npos) {
-      sizes.push_back(std::stoi(line.substr(at + 8)));
-    }
-  }
+  const std::vector<int> sizes = SubsetSizes();
   ASSERT_EQ(sizes.size(), 5u) << last_.err;
   EXPECT_EQ(sizes.back(), covered);
   EXPECT_GT(covered, 20);

@@ -79,13 +79,19 @@ TEST(MemoryEstimate, PeakIsTheBaseTheKeptAndTheLargestPhase) {
   EXPECT_NE(base.find("the scene and its targets alone need ~110 MiB"), std::string::npos) << base;
 }
 
-TEST(MemoryEstimate, RecordsScaleWithPixelsAndPaths) {
+// 1000 covered pixels of one 64 x 64 view, 100 bytes per path (150 at most).
+MemoryModel SmallModel() {
   MemoryModel m;
   m.threads = 2;
   m.covered = 1000;
   m.view_pixels = {64 * 64};
   m.paths.bytes_per_path = 100;
   m.paths.max_bytes_per_path = 150;
+  return m;
+}
+
+TEST(MemoryEstimate, RecordsScaleWithPixelsAndPaths) {
+  const MemoryModel m = SmallModel();
   LmOptions lm;
   lm.pixels = 100;
   lm.spp = 1000;
@@ -107,12 +113,7 @@ TEST(MemoryEstimate, RecordsScaleWithPixelsAndPaths) {
 // The refinement is a phase of its own, sized by its own pixels and paths,
 // and part of the estimate's memory only when asked for.
 TEST(MemoryEstimate, TheRefinementCountsItsOwnPixelsAndPaths) {
-  MemoryModel m;
-  m.threads = 2;
-  m.covered = 1000;
-  m.view_pixels = {64 * 64};
-  m.paths.bytes_per_path = 100;
-  m.paths.max_bytes_per_path = 150;
+  const MemoryModel m = SmallModel();
   LmOptions lm;
   lm.pixels = 1000;
   lm.spp = 1000;
