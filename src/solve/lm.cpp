@@ -373,6 +373,10 @@ void Refine(const Experiment& e, const LmOptions& o, const PixelSampler& sampler
   r.spp = o.refine_spp;
   r.deriv_spp = o.refine_deriv_spp;
   r.inner = o.refine_inner;
+  // On light1's whole image the projected line search took 32-54 s of a
+  // 35-59 s solve; without it the solve took 12-15 s, and no estimate moved
+  // by more than 0.6% of a range.
+  r.line_search = false;
   for (int n = 0; n < o.refine_outer; ++n) {
     if (Interrupted() || (time_budget > 0.0 && clock.Seconds() > time_budget)) return;
     // On the whole image one iteration traces as much as some 40 outer ones: say so first.

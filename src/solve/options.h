@@ -66,10 +66,10 @@ struct LmOptions {
   int explore_probe_spp = 256;
   // > 0: a refinement last. `refine_outer` outer iterations on a subset of
   // `refine_pixels` pixels (more than the pool: every covered pixel once),
-  // with their own paths and inner iterations, from the tail average; the
-  // estimate is where they end. The tail average of 128-pixel subsets sits
-  // 6-14 image bounds from a truth LM starts at; one solve on the whole
-  // image about 2 (docs/experiments/2026-12-18-estimator-budget.md).
+  // with their own paths and inner iterations and no line search, from the
+  // tail average; the estimate is where they end. The tail average of
+  // 128-pixel subsets sits 3-14 image bounds from a truth LM starts at; one
+  // solve on the whole image 0.4-2.9 (docs/experiments/2026-12-18-estimator-budget.md).
   int refine_pixels = 0;
   int refine_outer = 1;
   int refine_spp = 1024;
