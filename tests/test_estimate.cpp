@@ -450,6 +450,67 @@ TEST_F(EstimateTest, RefinementSolvesOnEveryPixelFromTheTailAverageAndEndsCloser
   EXPECT_LT(refined_error, start_error);
 }
 
+// --lm-block-side 2 with more blocks asked than there are: each outer
+// iteration solves one residual block per 2 x 2 tile of covered pixels, at
+// least a quarter of the covered pixels and fewer than them, and lowers the
+// error.
+TEST_F(EstimateTest, LmOnBlocksSolvesOneResidualPerTileAndLowersTheError) {
+  const FurParams<double> init = TruthExcept({{kKappa, 0.55}, {kSigmaCA, 1.5}});
+  const nlohmann::json r = Estimate("blocks", init,
+                                    "-v --solver lm --fix " + FixAllBut({kKappa, kSigmaCA}) +
+                                        " --lm-outer 4 --lm-settle-window 0 --lm-block-side 2 --lm-pixels 1000000"
+                                        " --lm-spp 16 --lm-deriv-spp 8");
+  EXPECT_EQ(r["settings"]["lm_block_side"], 2);
+  EXPECT_LT(r["image_rel_mse"].get<double>(), r["init_image_rel_mse"].get<double>());
+  const size_t covered_at = last_.err.find(" covered pixels");
+  ASSERT_NE(covered_at, std::string::npos) << last_.err;
+  const size_t from = last_.err.rfind(' ', covered_at - 1);
+  const int covered = std::stoi(last_.err.substr(from + 1, covered_at - from - 1));
+  const std::vector<int> sizes = SubsetSizes();
+  ASSERT_EQ(sizes.size(), 4u) << last_.err;
+  for (int size : sizes) {
+    EXPECT_EQ(size, sizes.front());
+    EXPECT_LT(size, covered);
+    EXPECT_GE(4 * size, covered);
+  }
+}
+
+// TraceSampled: a block's record holds `spp` paths through each of its
+// pixels and its estimate is their mean (each pixel's paths as TracePixels
+// traces it alone); a pixel sampler's items trace bit for bit as TracePixels.
+TEST_F(EstimateTest, ABlocksRecordIsItsPixelsPathsAndItsEstimateTheirMean) {
+  ExperimentOptions o;
+  o.scene_path = kTinyScene;
+  o.init_path = WriteParams("trace_init.json", SeedTruth());
+  o.load_targets = false;
+  o.threads = 2;
+  const Experiment e = SetUpExperiment(o);
+  const FurParams<double> p = SeedTruth();
+  const PixelSampler blocks(e.pool, PixelSampling::kUniform, 2);
+  int block = -1;
+  for (int i = 0; i < int(blocks.pool().size()) && block < 0; ++i) {
+    if (blocks.members(i).size >= 3) block = i;
+  }
+  ASSERT_GE(block, 0);
+  const PathRecords records = TraceSampled(e, blocks, {{block, 1.0}}, p, 16, 99);
+  const PixelRange members = blocks.members(block);
+  EXPECT_EQ(records[0]->num_paths, 16 * int(members.size));
+  double mean = 0.0;
+  for (const PixelRef& m : members) {
+    mean += ReplayPixels(e, TracePixels(e, {m}, p, 16, 99), p)[0] / members.size;
+  }
+  const double block_value = ReplayPixels(e, records, p)[0];
+  EXPECT_GT(mean, 0.0);
+  EXPECT_NEAR(block_value, mean, 1e-12 * mean);
+
+  const PixelSampler pixels(e.pool, PixelSampling::kUniform);
+  const std::vector<SampledPixel> drawn = {{0, 1.0}, {3, 1.0}, {1, 1.0}};
+  const std::vector<PixelRef> same = {e.pool[0], e.pool[3], e.pool[1]};
+  const std::vector<double> sampled = ReplayPixels(e, TraceSampled(e, pixels, drawn, p, 16, 5), p);
+  const std::vector<double> traced = ReplayPixels(e, TracePixels(e, same, p, 16, 5), p);
+  EXPECT_EQ(sampled, traced);
+}
+
 // The norm test's statistic Var(g) / |g|^2 estimates the squared relative
 // error of a subset's gradient, which falls as 1 / pixels: its mean times the
 // pixels agrees between subsets of 6 and 24 pixels (within a factor 2.5 over

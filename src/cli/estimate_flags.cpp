@@ -65,6 +65,10 @@ void AddLmFlags(CLI::App& app, LmOptions* o) {
                  "LM: pixels of the first outer iteration; later ones grow by the norm test up to --lm-pixels (0: "
                  "--lm-pixels from the start)")
       ->check(CLI::Range(0, 1 << 22));
+  app.add_option("--lm-block-side", o->block_side,
+                 "LM: subsets of blocks of this many pixels square (--lm-pixels counts blocks; --lm-spp and "
+                 "--lm-deriv-spp are paths through each pixel of a block); 1: pixels")
+      ->check(CLI::Range(1, 4096));
   app.add_option("--lm-spp", o->spp, "LM: value paths per pixel")->check(CLI::Range(1, 1 << 20));
   app.add_option("--lm-deriv-spp", o->deriv_spp, "LM: variation (Jacobian) paths per pixel")
       ->check(CLI::Range(1, 1 << 20));

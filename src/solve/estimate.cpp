@@ -77,6 +77,7 @@ nlohmann::json SettingsJson(const EstimateOptions& o, const Experiment& e) {
           {"threads", e.setup.threads},
           {"lm_pixels", o.lm.pixels},
           {"lm_start_pixels", o.lm.start_pixels},
+          {"lm_block_side", o.lm.block_side},
           {"lm_spp", o.lm.spp},
           {"lm_deriv_spp", o.lm.deriv_spp},
           {"lm_inner", o.lm.inner},

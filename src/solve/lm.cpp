@@ -151,8 +151,8 @@ Subset DrawAndTrace(const Experiment& e, const LmOptions& o, int pixels, const P
   Subset s;
   s.drawn = sampler.DrawSubset(pixels, rng);
   for (const SampledPixel& d : s.drawn) s.pixels.push_back(sampler.pixel(d.index));
-  s.value_paths = TracePixels(e, s.pixels, x, o.spp, HashSeed(seed, {0x12, uint64_t(k)}));
-  s.variation_paths = TracePixels(e, s.pixels, x, o.deriv_spp, HashSeed(seed, {0x13, uint64_t(k)}));
+  s.value_paths = TraceSampled(e, sampler, s.drawn, x, o.spp, HashSeed(seed, {0x12, uint64_t(k)}));
+  s.variation_paths = TraceSampled(e, sampler, s.drawn, x, o.deriv_spp, HashSeed(seed, {0x13, uint64_t(k)}));
   s.value = ReplayPixels(e, s.value_paths, x);
   s.variation_at_x = ReplayPixels(e, s.variation_paths, x);
   return s;
@@ -367,8 +367,9 @@ LmTrack ExploreStarts(const Experiment& e, const LmOptions& o, const PixelSample
 // The refinement: from the tail average, outer iterations on a large subset
 // with their own paths; the estimate is where the last finished one ends.
 // Skipped, and the tail average kept, once interrupted or out of time.
-void Refine(const Experiment& e, const LmOptions& o, const PixelSampler& sampler, Rng& rng, uint64_t seed,
-            const Stopwatch& clock, double time_budget, int* k, LmTrack* track, SolveResult* result) {
+void Refine(const Experiment& e, const LmOptions& o, Rng& rng, uint64_t seed, const Stopwatch& clock,
+            double time_budget, int* k, LmTrack* track, SolveResult* result) {
+  const PixelSampler sampler(e.pool, o.sampling);
   LmOptions r = o;
   r.spp = o.refine_spp;
   r.deriv_spp = o.refine_deriv_spp;
@@ -418,7 +419,7 @@ std::vector<FurParams<double>> LmStarts(const FurParams<double>& init, const std
 SolveResult SolveLm(const Experiment& e, const LmOptions& o, uint64_t seed, double time_budget) {
   SolveResult result;
   const Stopwatch clock;
-  const PixelSampler sampler(e.pool, o.sampling);
+  const PixelSampler sampler(e.pool, o.sampling, o.block_side);
   Rng rng(HashSeed(seed, {0x11}));
   int k = 0;
   LmTrack track = o.starts > 1 ? ExploreStarts(e, o, sampler, rng, seed, clock, time_budget, &k, &result)
@@ -428,7 +429,7 @@ SolveResult SolveLm(const Experiment& e, const LmOptions& o, uint64_t seed, doub
   result.params = TailAverage(track.iterates, e.init, e.fixed);
   result.exposure = TailAverageExposures(track.exposure_iterates, e.StartExposures());
   result.iterations = int(track.iterates.size());
-  if (o.refine_pixels > 0) Refine(e, o, sampler, rng, seed, clock, time_budget, &k, &track, &result);
+  if (o.refine_pixels > 0) Refine(e, o, rng, seed, clock, time_budget, &k, &track, &result);
   result.history = std::move(track.history);
   result.interrupted = Interrupted();
   result.wall_seconds = clock.Seconds();

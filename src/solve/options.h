@@ -46,6 +46,10 @@ struct LmOptions {
   // > 0: the first outer iteration draws this many pixels, and each subset
   // grows as the norm test asks (SubsetGrowth in solve/lm.h), up to `pixels`.
   int start_pixels = 0;
+  // > 1: subsets of blocks, not pixels (PixelSampler): `pixels` counts
+  // blocks, and `spp` and `deriv_spp` are paths through each of a block's
+  // pixels. The refinement stays on pixels.
+  int block_side = 1;
   int spp = 1024;              // value paths per pixel, traced once per outer iteration
   int deriv_spp = 256;         // variation paths per pixel, replayed by LM
   int inner = 3;               // Ceres LM iterations on one subset
