@@ -365,40 +365,39 @@ LmTrack ExploreStarts(const Experiment& e, const LmOptions& o, const PixelSample
 }
 
 // The refinement: from the tail average, outer iterations on a large subset
-// with their own paths; the estimate is where the last finished one ends.
-// Skipped, and the tail average kept, once interrupted or out of time.
+// of pixels with their own paths; the estimate is where the last finished one
+// ends. Skipped, and the tail average kept, once interrupted or out of time.
 void Refine(const Experiment& e, const LmOptions& o, Rng& rng, uint64_t seed, const Stopwatch& clock,
             double time_budget, int* k, LmTrack* track, SolveResult* result) {
+  if (Interrupted() || (time_budget > 0.0 && clock.Seconds() > time_budget)) return;
   const PixelSampler sampler(e.pool, o.sampling);
   LmOptions r = o;
+  r.pixels = o.refine_pixels;
+  r.start_pixels = 0;
   r.spp = o.refine_spp;
   r.deriv_spp = o.refine_deriv_spp;
   r.inner = o.refine_inner;
+  r.settle_window = 0;
   // On light1's whole image the projected line search took 32-54 s of a
   // 35-59 s solve; without it the solve took 12-15 s, and no estimate moved
   // by more than 0.6% of a range.
   r.line_search = false;
-  for (int n = 0; n < o.refine_outer; ++n) {
-    if (Interrupted() || (time_budget > 0.0 && clock.Seconds() > time_budget)) return;
-    // On the whole image one iteration traces as much as some 40 outer ones: say so first.
-    std::fprintf(stderr, "lm refine: %d pixels x (%d + %d) paths, %d Ceres iterations...\n",
-                 std::min(o.refine_pixels, int(e.pool.size())), r.spp, r.deriv_spp, r.inner);
-    LmOuterStep step;
-    try {
-      step = LmOuterIteration(e, r, o.refine_pixels, sampler, rng, seed, *k, result->params, result->exposure,
-                              &result->notes);
-    } catch (const Interruption&) {
-      return;
-    }
-    track->history.push_back({clock.Seconds(), step.loss, result->params, step.exposure});
-    PrintProgress("lm refine", (*k)++, step.loss, clock.Seconds());
-    if (!step.finite) return;
-    result->params = step.step;
-    result->exposure = step.exposure;
-    ++result->iterations;
-    AddNote(&result->notes, "refined on " + std::to_string(step.pixels) + " pixels (outer iteration " +
-                                std::to_string(*k - 1) + ")");
-  }
+  LmTrack refined;
+  refined.x = result->params;
+  refined.exposure = result->exposure;
+  refined.pixels = o.refine_pixels;
+  // On the whole image one iteration traces as much as some 40 outer ones: say so first.
+  std::fprintf(stderr, "lm refine: %d pixels x (%d + %d) paths, %d Ceres iterations, %d outer iterations...\n",
+               std::min(o.refine_pixels, int(e.pool.size())), r.spp, r.deriv_spp, r.inner, o.refine_outer);
+  AdvanceTrack(e, r, sampler, rng, seed, o.refine_outer, "lm refine", clock, time_budget, k, &refined,
+               &result->notes);
+  track->history.insert(track->history.end(), refined.history.begin(), refined.history.end());
+  if (refined.iterates.empty()) return;
+  result->params = refined.x;
+  result->exposure = refined.exposure;
+  result->iterations += int(refined.iterates.size());
+  AddNote(&result->notes, "refined on " + std::to_string(std::min(o.refine_pixels, int(e.pool.size()))) +
+                              " pixels (" + std::to_string(refined.iterates.size()) + " outer iterations)");
 }
 
 }  // namespace
