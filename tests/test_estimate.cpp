@@ -450,29 +450,34 @@ TEST_F(EstimateTest, RefinementSolvesOnEveryPixelFromTheTailAverageAndEndsCloser
   EXPECT_LT(refined_error, start_error);
 }
 
-// --lm-block-side 2 with more blocks asked than there are: each outer
-// iteration solves one residual block per 2 x 2 tile of covered pixels, at
-// least a quarter of the covered pixels and fewer than them, and lowers the
-// error.
-TEST_F(EstimateTest, LmOnBlocksSolvesOneResidualPerTileAndLowersTheError) {
+// --lm-block-side 2 --lm-block-outer 3 with more blocks asked than there
+// are: the first three outer iterations solve one residual block per 2 x 2
+// tile of covered pixels (at least a quarter of them, and fewer), the last
+// two every covered pixel; the error falls.
+TEST_F(EstimateTest, LmOnBlocksSolvesOneResidualPerTileThenPixelsAndLowersTheError) {
   const FurParams<double> init = TruthExcept({{kKappa, 0.55}, {kSigmaCA, 1.5}});
-  const nlohmann::json r = Estimate("blocks", init,
-                                    "-v --solver lm --fix " + FixAllBut({kKappa, kSigmaCA}) +
-                                        " --lm-outer 4 --lm-settle-window 0 --lm-block-side 2 --lm-pixels 1000000"
-                                        " --lm-spp 16 --lm-deriv-spp 8");
+  const nlohmann::json r =
+      Estimate("blocks", init,
+               "-v --solver lm --fix " + FixAllBut({kKappa, kSigmaCA}) +
+                   " --lm-outer 5 --lm-settle-window 0 --lm-block-side 2 --lm-block-outer 3 --lm-pixels 1000000"
+                   " --lm-block-spp 16 --lm-block-deriv-spp 8 --lm-spp 16 --lm-deriv-spp 8");
   EXPECT_EQ(r["settings"]["lm_block_side"], 2);
+  EXPECT_EQ(r["settings"]["lm_block_outer"], 3);
+  EXPECT_EQ(r["iterations"], 5);
   EXPECT_LT(r["image_rel_mse"].get<double>(), r["init_image_rel_mse"].get<double>());
   const size_t covered_at = last_.err.find(" covered pixels");
   ASSERT_NE(covered_at, std::string::npos) << last_.err;
   const size_t from = last_.err.rfind(' ', covered_at - 1);
   const int covered = std::stoi(last_.err.substr(from + 1, covered_at - from - 1));
   const std::vector<int> sizes = SubsetSizes();
-  ASSERT_EQ(sizes.size(), 4u) << last_.err;
-  for (int size : sizes) {
-    EXPECT_EQ(size, sizes.front());
-    EXPECT_LT(size, covered);
-    EXPECT_GE(4 * size, covered);
+  ASSERT_EQ(sizes.size(), 5u) << last_.err;
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(sizes[k], sizes.front());
+    EXPECT_LT(sizes[k], covered);
+    EXPECT_GE(4 * sizes[k], covered);
   }
+  EXPECT_EQ(sizes[3], covered);
+  EXPECT_EQ(sizes[4], covered);
 }
 
 // TraceSampled: a block's record holds `spp` paths through each of its

@@ -153,11 +153,21 @@ TEST(MemoryEstimate, BlocksCountThePathsOfTheirPixels) {
   LmOptions blocks = pixels;
   blocks.pixels = 50;
   blocks.block_side = 2;
-  EXPECT_GT(LmMemory(m, blocks).Largest().bytes, LmMemory(m, pixels).Largest().bytes);
-  EXPECT_LT(LmMemory(m, blocks).Largest().bytes, 1.1 * LmMemory(m, pixels).Largest().bytes);
+  blocks.block_spp = 1000;
+  blocks.block_deriv_spp = 200;
+  EXPECT_GT(LmBlockMemory(m, blocks).Largest().bytes, LmMemory(m, pixels).Largest().bytes);
+  EXPECT_LT(LmBlockMemory(m, blocks).Largest().bytes, 1.1 * LmMemory(m, pixels).Largest().bytes);
   blocks.pixels = 10000;  // more than the pool: every covered pixel's paths, no more
   pixels.pixels = 1000;
-  EXPECT_LT(LmMemory(m, blocks).Largest().bytes, 1.1 * LmMemory(m, pixels).Largest().bytes);
+  EXPECT_LT(LmBlockMemory(m, blocks).Largest().bytes, 1.1 * LmMemory(m, pixels).Largest().bytes);
+  // The coarse phase enters the estimate only when asked for.
+  EstimateOptions o;
+  o.lm = blocks;
+  MemoryEstimate with, without;
+  AddEstimateMemory(m, o, &with);
+  o.lm.block_side = 1;
+  AddEstimateMemory(m, o, &without);
+  EXPECT_EQ(with.phases.size(), without.phases.size() + 1);
 }
 
 TEST(PixelSamplerSubset, MoreThanThePoolUsesEachPixelOnce) {

@@ -418,11 +418,21 @@ std::vector<FurParams<double>> LmStarts(const FurParams<double>& init, const std
 SolveResult SolveLm(const Experiment& e, const LmOptions& o, uint64_t seed, double time_budget) {
   SolveResult result;
   const Stopwatch clock;
-  const PixelSampler sampler(e.pool, o.sampling, o.block_side);
+  const PixelSampler sampler(e.pool, o.sampling);
   Rng rng(HashSeed(seed, {0x11}));
   int k = 0;
   LmTrack track = o.starts > 1 ? ExploreStarts(e, o, sampler, rng, seed, clock, time_budget, &k, &result)
                                : StartTrack(e, o, e.init);
+  if (o.block_side > 1) {
+    const PixelSampler blocks(e.pool, o.sampling, o.block_side);
+    LmOptions b = o;
+    b.spp = o.block_spp;
+    b.deriv_spp = o.block_deriv_spp;
+    const bool pixels_follow = o.block_outer > 0 && o.block_outer < o.max_outer;
+    if (pixels_follow) b.settle_window = 0;  // the pixels' phase decides when to stop
+    const int outer = (pixels_follow ? o.block_outer : o.max_outer) - int(track.iterates.size());
+    AdvanceTrack(e, b, blocks, rng, seed, outer, "lm blocks", clock, time_budget, &k, &track, &result.notes);
+  }
   AdvanceTrack(e, o, sampler, rng, seed, o.max_outer - int(track.iterates.size()), "lm", clock, time_budget, &k,
                &track, &result.notes);
   result.params = TailAverage(track.iterates, e.init, e.fixed);

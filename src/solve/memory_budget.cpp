@@ -278,13 +278,19 @@ MemoryPhase LmSubsetMemory(const MemoryModel& m, const std::string& name, const 
 }  // namespace
 
 MemoryPhase LmMemory(const MemoryModel& m, const LmOptions& o) {
+  MemoryPhase p = LmSubsetMemory(m, "LM outer iteration", "--lm-pixels", o.pixels, o.spp, "--lm-spp", o.deriv_spp,
+                                 "--lm-deriv-spp");
+  p.items.push_back({"--lm-outer " + std::to_string(o.max_outer) + " iterations' history", o.max_outer * kHistoryBytes});
+  return p;
+}
+
+MemoryPhase LmBlockMemory(const MemoryModel& m, const LmOptions& o) {
   // A block holds at most block_side^2 pixels' paths, in one record.
   const int64_t block_pixels = int64_t(std::max(1, o.block_side)) * std::max(1, o.block_side);
   const int pixels = int(std::min<int64_t>(int64_t(o.pixels) * block_pixels, 1 << 30));
-  MemoryPhase p = LmSubsetMemory(m, "LM outer iteration", "--lm-pixels", pixels, o.spp, "--lm-spp", o.deriv_spp,
-                                 "--lm-deriv-spp", int(std::min<int64_t>(block_pixels, m.covered)));
-  p.items.push_back({"--lm-outer " + std::to_string(o.max_outer) + " iterations' history", o.max_outer * kHistoryBytes});
-  return p;
+  return LmSubsetMemory(m, "LM block outer iteration", "--lm-pixels x --lm-block-side^2", pixels, o.block_spp,
+                        "--lm-block-spp", o.block_deriv_spp, "--lm-block-deriv-spp",
+                        int(std::min<int64_t>(block_pixels, m.covered)));
 }
 
 MemoryPhase LmRefineMemory(const MemoryModel& m, const LmOptions& o) {
@@ -381,6 +387,7 @@ void AddEstimateMemory(const MemoryModel& m, const EstimateOptions& o, MemoryEst
     est->phases.push_back(LmMemory(m, o.lm));
     // The global phase's judge (--lm-starts).
     if (o.lm.starts > 1) est->phases.push_back(ProbeMemory(m, {o.lm.explore_probe_pixels, o.lm.explore_probe_spp}));
+    if (o.lm.block_side > 1) est->phases.push_back(LmBlockMemory(m, o.lm));
     if (o.lm.refine_pixels > 0) est->phases.push_back(LmRefineMemory(m, o.lm));
   }
   const EvaluationOptions& ev = o.evaluation;
