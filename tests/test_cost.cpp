@@ -1,7 +1,6 @@
 // The cost library: the pixel residual's Jacobian (central differences),
 // bounds and frozen parameters on a problem, unbiased pixel sampling, and the
 // medulla range that the bounds and fixed parameters reach.
-#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstring>
@@ -349,74 +348,6 @@ TEST(PixelSampler, BalancedWeightsAreUnbiased) {
     for (double e : estimates) var += (e - mean) * (e - mean) / (estimates.size() - 1);
     EXPECT_NEAR(mean, pool_mean, 4.0 * std::sqrt(var / estimates.size()))
         << (strategy == PixelSampling::kBalanced ? "balanced" : "uniform");
-  }
-}
-
-// Blocks: every pixel of the pool lies in exactly one block of its view's
-// side x side tile; a block's target and level are its pixels' means; and the
-// share-weighted mean over blocks of a block-constant quantity is its pixel
-// mean (the block objective's weights: n_b / mean n_b), both over all blocks
-// at once and, within 4 standard errors, over uniform draws.
-TEST(PixelSampler, BlocksCoverEachPixelOnceAndTheirWeightsKeepPixelMeans) {
-  TestRng values(61);
-  std::vector<PixelRef> pool;
-  for (int view = 0; view < 2; ++view) {
-    for (int y = 0; y < 13; ++y) {
-      for (int x = 0; x < 11; ++x) {
-        if (values.Uniform() < 0.3) continue;  // uncovered: blocks of 1-9 pixels
-        const double t = values.Uniform(0.0, 1.0);
-        pool.push_back({view, x, y, t, 0.5 * t});
-      }
-    }
-  }
-  const PixelSampler sampler(pool, PixelSampling::kUniform, 3);
-  const int blocks = int(sampler.pool().size());
-  ASSERT_LT(blocks, int(pool.size()));
-  std::vector<int> seen(pool.size(), 0);
-  double pixel_mean = 0.0, block_mean = 0.0;
-  for (const PixelRef& p : pool) pixel_mean += p.target / pool.size();
-  Rng rng(3);
-  const std::vector<SampledPixel> every = sampler.DrawSubset(blocks + 1, rng);
-  ASSERT_EQ(int(every.size()), blocks);
-  for (const SampledPixel& b : every) {
-    const PixelRef& block = sampler.pixel(b.index);
-    double target = 0.0, level = 0.0;
-    for (const PixelRef& m : sampler.members(b.index)) {
-      EXPECT_EQ(m.view, block.view);
-      EXPECT_EQ(m.x / 3, block.x / 3);
-      EXPECT_EQ(m.y / 3, block.y / 3);
-      target += m.target / sampler.members(b.index).size;
-      level += m.level / sampler.members(b.index).size;
-      const auto at = std::find_if(pool.begin(), pool.end(), [&](const PixelRef& p) {
-        return p.view == m.view && p.x == m.x && p.y == m.y;
-      });
-      ASSERT_NE(at, pool.end());
-      ++seen[at - pool.begin()];
-    }
-    EXPECT_NEAR(block.target, target, 1e-12);
-    EXPECT_NEAR(block.level, level, 1e-12);
-    EXPECT_NEAR(b.weight, sampler.members(b.index).size * double(blocks) / pool.size(), 1e-12);
-    block_mean += b.weight * block.target / blocks;
-  }
-  EXPECT_EQ(std::count(seen.begin(), seen.end(), 1), std::ptrdiff_t(pool.size()));
-  EXPECT_NEAR(block_mean, pixel_mean, 1e-12);
-  std::vector<double> estimates;
-  for (int rep = 0; rep < 400; ++rep) {
-    double sum = 0.0;
-    const std::vector<SampledPixel> drawn = sampler.Draw(20, rng);
-    for (const SampledPixel& b : drawn) sum += b.weight * sampler.pixel(b.index).target / drawn.size();
-    estimates.push_back(sum);
-  }
-  double mean = 0.0, var = 0.0;
-  for (double e : estimates) mean += e / estimates.size();
-  for (double e : estimates) var += (e - mean) * (e - mean) / (estimates.size() - 1);
-  EXPECT_NEAR(mean, pixel_mean, 4.0 * std::sqrt(var / estimates.size()));
-  // Side 1: the pixels themselves, each its own member, weight 1.
-  const PixelSampler pixels(pool, PixelSampling::kUniform);
-  ASSERT_EQ(pixels.pool().size(), pool.size());
-  for (int i = 0; i < int(pool.size()); ++i) {
-    ASSERT_EQ(pixels.members(i).size, 1u);
-    EXPECT_EQ(pixels.members(i).first, &pixels.pixel(i));
   }
 }
 

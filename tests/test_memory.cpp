@@ -141,35 +141,6 @@ TEST(MemoryEstimate, TheRefinementCountsItsOwnPixelsAndPaths) {
   EXPECT_GT(with.Peak(), without.Peak());
 }
 
-// Subsets of blocks (--lm-block-side) keep the paths of every pixel of a
-// block: 50 blocks of 2 x 2 hold at least the records of 200 pixels, and a
-// block's record grows through all its pixels' paths while it is traced.
-TEST(MemoryEstimate, BlocksCountThePathsOfTheirPixels) {
-  const MemoryModel m = SmallModel();
-  LmOptions pixels;
-  pixels.pixels = 200;
-  pixels.spp = 1000;
-  pixels.deriv_spp = 200;
-  LmOptions blocks = pixels;
-  blocks.pixels = 50;
-  blocks.block_side = 2;
-  blocks.block_spp = 1000;
-  blocks.block_deriv_spp = 200;
-  EXPECT_GT(LmBlockMemory(m, blocks).Largest().bytes, LmMemory(m, pixels).Largest().bytes);
-  EXPECT_LT(LmBlockMemory(m, blocks).Largest().bytes, 1.1 * LmMemory(m, pixels).Largest().bytes);
-  blocks.pixels = 10000;  // more than the pool: every covered pixel's paths, no more
-  pixels.pixels = 1000;
-  EXPECT_LT(LmBlockMemory(m, blocks).Largest().bytes, 1.1 * LmMemory(m, pixels).Largest().bytes);
-  // The coarse phase enters the estimate only when asked for.
-  EstimateOptions o;
-  o.lm = blocks;
-  MemoryEstimate with, without;
-  AddEstimateMemory(m, o, &with);
-  o.lm.block_side = 1;
-  AddEstimateMemory(m, o, &without);
-  EXPECT_EQ(with.phases.size(), without.phases.size() + 1);
-}
-
 TEST(PixelSamplerSubset, MoreThanThePoolUsesEachPixelOnce) {
   std::vector<PixelRef> pool;
   for (int i = 0; i < 10; ++i) pool.push_back({0, i, 0, 0.1 * i, 0.1 * i});

@@ -65,16 +65,6 @@ void AddLmFlags(CLI::App& app, LmOptions* o) {
                  "LM: pixels of the first outer iteration; later ones grow by the norm test up to --lm-pixels (0: "
                  "--lm-pixels from the start)")
       ->check(CLI::Range(0, 1 << 22));
-  app.add_option("--lm-block-side", o->block_side,
-                 "LM: a coarse phase first, on subsets of --lm-pixels blocks of this many pixels square, one "
-                 "residual each (1: none)")
-      ->check(CLI::Range(1, 4096));
-  app.add_option("--lm-block-outer", o->block_outer,
-                 "LM: outer iterations of the coarse phase, then pixels (0: all of them)")
-      ->check(CLI::Range(0, 100000));
-  app.add_option("--lm-block-spp", o->block_spp, "LM: value paths per pixel of a block")->check(CLI::Range(1, 1 << 20));
-  app.add_option("--lm-block-deriv-spp", o->block_deriv_spp, "LM: variation paths per pixel of a block")
-      ->check(CLI::Range(1, 1 << 20));
   app.add_option("--lm-spp", o->spp, "LM: value paths per pixel")->check(CLI::Range(1, 1 << 20));
   app.add_option("--lm-deriv-spp", o->deriv_spp, "LM: variation (Jacobian) paths per pixel")
       ->check(CLI::Range(1, 1 << 20));

@@ -311,41 +311,23 @@ void ParallelForInterruptible(const Experiment& e, size_t n, const std::function
   if (stopped) throw Interruption(what);
 }
 
-namespace {
-
-// One record per item k, of `spp` paths through each pixel of members(k):
-// each pixel's streams depend on its position, so they stay independent
-// within an item, and a one-pixel item is traced as TracePixels would.
-PathRecords TraceItems(const Experiment& e, size_t n, const std::function<PixelRange(size_t)>& members,
-                       const FurParams<double>& p, int spp, uint64_t seed) {
-  PathRecords records(n);
+PathRecords TracePixels(const Experiment& e, const std::vector<PixelRef>& pixels, const FurParams<double>& p,
+                        int spp, uint64_t seed) {
+  PathRecords records(pixels.size());
   const CancelCheck cancelled = Interrupted;
-  ParallelForInterruptible(e, n, [&](size_t k) {
+  ParallelForInterruptible(e, pixels.size(), [&](size_t k) {
     auto record = std::make_shared<PathRecord>();
     RenderCounters counters;
-    for (const PixelRef& px : members(k)) {
-      if (!e.tracers[px.view]->TracePixel(px.x, px.y, p, spp, HashSeed(seed, {k}), record.get(), &counters,
-                                          cancelled)) {
-        return false;
-      }
+    const PixelRef& px = pixels[k];
+    if (!e.tracers[px.view]->TracePixel(px.x, px.y, p, spp, HashSeed(seed, {k}), record.get(), &counters,
+                                        cancelled)) {
+      return false;
     }
     record->ops.shrink_to_fit();  // kept for the whole subset: exactly its paths' size (docs/memory.md)
     records[k] = std::move(record);
     return true;
   }, "trace interrupted");
   return records;
-}
-
-}  // namespace
-
-PathRecords TracePixels(const Experiment& e, const std::vector<PixelRef>& pixels, const FurParams<double>& p,
-                        int spp, uint64_t seed) {
-  return TraceItems(e, pixels.size(), [&](size_t k) { return PixelRange{&pixels[k], 1}; }, p, spp, seed);
-}
-
-PathRecords TraceSampled(const Experiment& e, const PixelSampler& sampler, const std::vector<SampledPixel>& drawn,
-                         const FurParams<double>& p, int spp, uint64_t seed) {
-  return TraceItems(e, drawn.size(), [&](size_t k) { return sampler.members(drawn[k].index); }, p, spp, seed);
 }
 
 Image RenderViewAt(const Experiment& e, int view, const FurParams<double>& p, int spp, uint64_t seed,

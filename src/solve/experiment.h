@@ -95,10 +95,6 @@ void ParallelForInterruptible(const Experiment& e, size_t n, const std::function
 using PathRecords = std::vector<std::shared_ptr<const PathRecord>>;
 PathRecords TracePixels(const Experiment& e, const std::vector<PixelRef>& pixels,
                         const FurParams<double>& p, int spp, uint64_t seed);
-// The same for drawn items of a sampler: one record per item, of `spp` paths
-// through each of its pixels (a block's estimate is then its pixels' mean).
-PathRecords TraceSampled(const Experiment& e, const PixelSampler& sampler, const std::vector<SampledPixel>& drawn,
-                         const FurParams<double>& p, int spp, uint64_t seed);
 
 // Each record's estimate at p (double, or a Jet for its derivatives), on the
 // experiment's threads, the BCSDF's parameters prepared once. Throws

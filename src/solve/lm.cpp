@@ -151,8 +151,8 @@ Subset DrawAndTrace(const Experiment& e, const LmOptions& o, int pixels, const P
   Subset s;
   s.drawn = sampler.DrawSubset(pixels, rng);
   for (const SampledPixel& d : s.drawn) s.pixels.push_back(sampler.pixel(d.index));
-  s.value_paths = TraceSampled(e, sampler, s.drawn, x, o.spp, HashSeed(seed, {0x12, uint64_t(k)}));
-  s.variation_paths = TraceSampled(e, sampler, s.drawn, x, o.deriv_spp, HashSeed(seed, {0x13, uint64_t(k)}));
+  s.value_paths = TracePixels(e, s.pixels, x, o.spp, HashSeed(seed, {0x12, uint64_t(k)}));
+  s.variation_paths = TracePixels(e, s.pixels, x, o.deriv_spp, HashSeed(seed, {0x13, uint64_t(k)}));
   s.value = ReplayPixels(e, s.value_paths, x);
   s.variation_at_x = ReplayPixels(e, s.variation_paths, x);
   return s;
@@ -367,10 +367,9 @@ LmTrack ExploreStarts(const Experiment& e, const LmOptions& o, const PixelSample
 // The refinement: from the tail average, outer iterations on a large subset
 // of pixels with their own paths; the estimate is where the last finished one
 // ends. Skipped, and the tail average kept, once interrupted or out of time.
-void Refine(const Experiment& e, const LmOptions& o, Rng& rng, uint64_t seed, const Stopwatch& clock,
-            double time_budget, int* k, LmTrack* track, SolveResult* result) {
+void Refine(const Experiment& e, const LmOptions& o, const PixelSampler& sampler, Rng& rng, uint64_t seed,
+            const Stopwatch& clock, double time_budget, int* k, LmTrack* track, SolveResult* result) {
   if (Interrupted() || (time_budget > 0.0 && clock.Seconds() > time_budget)) return;
-  const PixelSampler sampler(e.pool, o.sampling);
   LmOptions r = o;
   r.pixels = o.refine_pixels;
   r.start_pixels = 0;
@@ -423,22 +422,12 @@ SolveResult SolveLm(const Experiment& e, const LmOptions& o, uint64_t seed, doub
   int k = 0;
   LmTrack track = o.starts > 1 ? ExploreStarts(e, o, sampler, rng, seed, clock, time_budget, &k, &result)
                                : StartTrack(e, o, e.init);
-  if (o.block_side > 1) {
-    const PixelSampler blocks(e.pool, o.sampling, o.block_side);
-    LmOptions b = o;
-    b.spp = o.block_spp;
-    b.deriv_spp = o.block_deriv_spp;
-    const bool pixels_follow = o.block_outer > 0 && o.block_outer < o.max_outer;
-    if (pixels_follow) b.settle_window = 0;  // the pixels' phase decides when to stop
-    const int outer = (pixels_follow ? o.block_outer : o.max_outer) - int(track.iterates.size());
-    AdvanceTrack(e, b, blocks, rng, seed, outer, "lm blocks", clock, time_budget, &k, &track, &result.notes);
-  }
   AdvanceTrack(e, o, sampler, rng, seed, o.max_outer - int(track.iterates.size()), "lm", clock, time_budget, &k,
                &track, &result.notes);
   result.params = TailAverage(track.iterates, e.init, e.fixed);
   result.exposure = TailAverageExposures(track.exposure_iterates, e.StartExposures());
   result.iterations = int(track.iterates.size());
-  if (o.refine_pixels > 0) Refine(e, o, rng, seed, clock, time_budget, &k, &track, &result);
+  if (o.refine_pixels > 0) Refine(e, o, sampler, rng, seed, clock, time_budget, &k, &track, &result);
   result.history = std::move(track.history);
   result.interrupted = Interrupted();
   result.wall_seconds = clock.Seconds();

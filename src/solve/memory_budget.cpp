@@ -95,12 +95,10 @@ std::string Paths(int pixels, int a, const std::string& flag_a, int b, const std
 }
 
 // A solver's subset or batch: each pixel's value and variation records.
-// A record grows through all `block_pixels` pixels of a block (solve/lm.h).
 MemoryItem SolverRecords(const MemoryModel& m, const std::string& pixels_flag, double pixels, int spp,
-                         const std::string& spp_flag, int deriv_spp, const std::string& deriv_flag,
-                         int block_pixels = 1) {
+                         const std::string& spp_flag, int deriv_spp, const std::string& deriv_flag) {
   return Records(m, pixels_flag + " " + Paths(int(pixels), spp, spp_flag, deriv_spp, deriv_flag), 2.0 * pixels,
-                 0.5 * (double(spp) + deriv_spp), double(block_pixels) * std::max(spp, deriv_spp));
+                 0.5 * (double(spp) + deriv_spp), std::max(spp, deriv_spp));
 }
 
 std::optional<double> ReadNumber(const std::string& path) {
@@ -265,10 +263,10 @@ namespace {
 // One LM subset's paths, residual blocks and the sampler.
 MemoryPhase LmSubsetMemory(const MemoryModel& m, const std::string& name, const std::string& pixels_flag,
                            int requested, int spp, const std::string& spp_flag, int deriv_spp,
-                           const std::string& deriv_flag, int block_pixels = 1) {
+                           const std::string& deriv_flag) {
   const double pixels = Drawn(m, requested);
   MemoryPhase p{name, {}};
-  p.items.push_back(SolverRecords(m, pixels_flag, pixels, spp, spp_flag, deriv_spp, deriv_flag, block_pixels));
+  p.items.push_back(SolverRecords(m, pixels_flag, pixels, spp, spp_flag, deriv_spp, deriv_flag));
   p.items.push_back({pixels_flag + " " + std::to_string(int(pixels)) + " residual blocks and Ceres' dense problem",
                      pixels * kLmPixelBytes});
   p.items.push_back({"the pixel sampler", double(m.covered) * (sizeof(PixelRef) + sizeof(int))});
@@ -282,15 +280,6 @@ MemoryPhase LmMemory(const MemoryModel& m, const LmOptions& o) {
                                  "--lm-deriv-spp");
   p.items.push_back({"--lm-outer " + std::to_string(o.max_outer) + " iterations' history", o.max_outer * kHistoryBytes});
   return p;
-}
-
-MemoryPhase LmBlockMemory(const MemoryModel& m, const LmOptions& o) {
-  // A block holds at most block_side^2 pixels' paths, in one record.
-  const int64_t block_pixels = int64_t(std::max(1, o.block_side)) * std::max(1, o.block_side);
-  const int pixels = int(std::min<int64_t>(int64_t(o.pixels) * block_pixels, 1 << 30));
-  return LmSubsetMemory(m, "LM block outer iteration", "--lm-pixels x --lm-block-side^2", pixels, o.block_spp,
-                        "--lm-block-spp", o.block_deriv_spp, "--lm-block-deriv-spp",
-                        int(std::min<int64_t>(block_pixels, m.covered)));
 }
 
 MemoryPhase LmRefineMemory(const MemoryModel& m, const LmOptions& o) {
@@ -387,7 +376,6 @@ void AddEstimateMemory(const MemoryModel& m, const EstimateOptions& o, MemoryEst
     est->phases.push_back(LmMemory(m, o.lm));
     // The global phase's judge (--lm-starts).
     if (o.lm.starts > 1) est->phases.push_back(ProbeMemory(m, {o.lm.explore_probe_pixels, o.lm.explore_probe_spp}));
-    if (o.lm.block_side > 1) est->phases.push_back(LmBlockMemory(m, o.lm));
     if (o.lm.refine_pixels > 0) est->phases.push_back(LmRefineMemory(m, o.lm));
   }
   const EvaluationOptions& ev = o.evaluation;

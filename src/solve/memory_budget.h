@@ -82,9 +82,6 @@ struct MemoryEstimate {
 // The phases, each from the settings that size it.
 MemoryPhase TargetRenderMemory(const MemoryModel& m, int target_spp);
 MemoryPhase LmMemory(const MemoryModel& m, const LmOptions& o);
-// The coarse phase's outer iteration (--lm-block-side > 1): each block's
-// record holds the paths of all its pixels.
-MemoryPhase LmBlockMemory(const MemoryModel& m, const LmOptions& o);
 MemoryPhase LmRefineMemory(const MemoryModel& m, const LmOptions& o);
 MemoryPhase AdamMemory(const MemoryModel& m, const AdamOptions& o);
 // A render of every view (--eval-spp, --initial-spp, render --spp), with the

@@ -46,15 +46,6 @@ struct LmOptions {
   // > 0: the first outer iteration draws this many pixels, and each subset
   // grows as the norm test asks (SubsetGrowth in solve/lm.h), up to `pixels`.
   int start_pixels = 0;
-  // > 1: a coarse phase first, on subsets of `pixels` blocks of block_side x
-  // block_side pixels, one residual each (PixelSampler), with `block_spp` and
-  // `block_deriv_spp` paths through each pixel of a block, for the first
-  // `block_outer` outer iterations (0: all of them); then pixels. The global
-  // phase and the refinement stay on pixels.
-  int block_side = 1;
-  int block_outer = 0;
-  int block_spp = 64;
-  int block_deriv_spp = 16;
   int spp = 1024;              // value paths per pixel, traced once per outer iteration
   int deriv_spp = 256;         // variation paths per pixel, replayed by LM
   int inner = 3;               // Ceres LM iterations on one subset
