@@ -282,13 +282,18 @@ LmTrack StartTrack(const Experiment& e, const LmOptions& o, const FurParams<doub
   return t;
 }
 
+// Whether the solve must stop before another outer iteration.
+bool MustStop(const Stopwatch& clock, double time_budget) {
+  return Interrupted() || (time_budget > 0.0 && clock.Seconds() > time_budget);
+}
+
 // Runs up to `count` outer iterations of the track; *k numbers every outer
 // iteration of the solve (its seeds). False once interrupted or out of time.
 bool AdvanceTrack(const Experiment& e, const LmOptions& o, const PixelSampler& sampler, Rng& rng, uint64_t seed,
                   int count, const char* label, const Stopwatch& clock, double time_budget, int* k, LmTrack* t,
                   std::vector<std::string>* notes) {
   for (int n = 0; n < count && !t->settled; ++n) {
-    if (Interrupted() || (time_budget > 0.0 && clock.Seconds() > time_budget)) return false;
+    if (MustStop(clock, time_budget)) return false;
     LmOuterStep step;
     try {
       step = LmOuterIteration(e, o, t->pixels, sampler, rng, seed, *k, t->x, t->exposure, notes);
@@ -369,7 +374,7 @@ LmTrack ExploreStarts(const Experiment& e, const LmOptions& o, const PixelSample
 // ends. Skipped, and the tail average kept, once interrupted or out of time.
 void Refine(const Experiment& e, const LmOptions& o, const PixelSampler& sampler, Rng& rng, uint64_t seed,
             const Stopwatch& clock, double time_budget, int* k, LmTrack* track, SolveResult* result) {
-  if (Interrupted() || (time_budget > 0.0 && clock.Seconds() > time_budget)) return;
+  if (MustStop(clock, time_budget)) return;  // nothing to announce
   LmOptions r = o;
   r.pixels = o.refine_pixels;
   r.start_pixels = 0;
@@ -386,8 +391,9 @@ void Refine(const Experiment& e, const LmOptions& o, const PixelSampler& sampler
   refined.exposure = result->exposure;
   refined.pixels = o.refine_pixels;
   // On the whole image one iteration traces as much as some 40 outer ones: say so first.
+  const int pixels = std::min(o.refine_pixels, int(e.pool.size()));
   std::fprintf(stderr, "lm refine: %d pixels x (%d + %d) paths, %d Ceres iterations, %d outer iterations...\n",
-               std::min(o.refine_pixels, int(e.pool.size())), r.spp, r.deriv_spp, r.inner, o.refine_outer);
+               pixels, r.spp, r.deriv_spp, r.inner, o.refine_outer);
   AdvanceTrack(e, r, sampler, rng, seed, o.refine_outer, "lm refine", clock, time_budget, k, &refined,
                &result->notes);
   track->history.insert(track->history.end(), refined.history.begin(), refined.history.end());
@@ -395,8 +401,8 @@ void Refine(const Experiment& e, const LmOptions& o, const PixelSampler& sampler
   result->params = refined.x;
   result->exposure = refined.exposure;
   result->iterations += int(refined.iterates.size());
-  AddNote(&result->notes, "refined on " + std::to_string(std::min(o.refine_pixels, int(e.pool.size()))) +
-                              " pixels (" + std::to_string(refined.iterates.size()) + " outer iterations)");
+  AddNote(&result->notes, "refined on " + std::to_string(pixels) + " pixels (" +
+                              std::to_string(refined.iterates.size()) + " outer iterations)");
 }
 
 }  // namespace
