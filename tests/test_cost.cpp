@@ -321,6 +321,22 @@ TEST(FurProblem, StepLimitIsABoxInsideTheBounds) {
   EXPECT_EQ(problem.GetParameterLowerBound(x.v.data(), 8), 0.0);  // sigma_m_a on its bound
 }
 
+// A floor raises the lower bounds, never above the current value nor below the box.
+TEST(FurProblem, AFloorRaisesTheLowerBoundsUpToTheCurrentValue) {
+  FurParams<double> x = SeedTruth();  // beta_m 2.05, beta_n 3.75
+  FurParams<double> floor;
+  for (int i = 0; i < kNumFurParams; ++i) floor[i] = kFurParamBounds[i].lower;
+  floor[kBetaM] = 1.5;   // below beta_m, above its box's lower end
+  floor[kBetaN] = 10.0;  // above beta_n: the bound stops at beta_n
+  ceres::Problem problem;
+  ConfigureFurParameterBlock(&problem, x.v.data(), {}, 0.05, floor.v.data());
+  EXPECT_DOUBLE_EQ(problem.GetParameterLowerBound(x.v.data(), kBetaM), 1.5);
+  EXPECT_DOUBLE_EQ(problem.GetParameterLowerBound(x.v.data(), kBetaN), x[kBetaN]);
+  EXPECT_DOUBLE_EQ(problem.GetParameterUpperBound(x.v.data(), kBetaN), x[kBetaN] + 0.05 * kFurParamBounds[kBetaN].range());
+  const ParamBounds& eta = kFurParamBounds[kEta];
+  EXPECT_DOUBLE_EQ(problem.GetParameterLowerBound(x.v.data(), kEta), std::max(eta.lower, x[kEta] - 0.05 * eta.range()));
+}
+
 // The balanced sampler's weights make the subset mean an unbiased estimate of
 // the pool mean: over many draws the weighted mean of a pixel function agrees
 // with its pool mean within 4 standard errors.

@@ -396,6 +396,30 @@ TEST_F(EstimateTest, GlobalPhaseGoesOnFromTheStartWhoseEndTheProbeJudgesBest) {
   EXPECT_LT(std::abs(Params(r["params"])[kEta] - truth), std::abs(Params(alone["params"])[kEta] - truth));
 }
 
+// --lm-broad-outer: the first outer iterations start at or above the falling
+// floor of beta_m and beta_n (the start's narrow lobes are lifted onto it),
+// and the settings record it.
+TEST_F(EstimateTest, BroadLobesFirstHoldTheRoughnessesAboveTheFallingFloor) {
+  const FurParams<double> init = SeedInitial();  // beta_m 3, beta_n 5: below the first floor
+  const nlohmann::json r =
+      Estimate("broad", init,
+               "--solver lm --fix " + FixAllBut({kBetaM, 2, kEta}) +
+                   " --lm-outer 4 --lm-settle-window 0 --lm-pixels 20 --lm-spp 32 --lm-deriv-spp 8"
+                   " --lm-broad-outer 3 --lm-broad-floor 0.3");
+  EXPECT_EQ(r["settings"]["lm_broad_outer"], 3);
+  EXPECT_DOUBLE_EQ(r["settings"]["lm_broad_floor"].get<double>(), 0.3);
+  const std::vector<std::vector<double>> rows = History(dir_ / "broad" / "history.csv");
+  ASSERT_EQ(rows.size(), 4u);
+  LmOptions o;
+  o.broad_outer = 3;
+  o.broad_floor = 0.3;
+  for (int k = 0; k < 3; ++k) {
+    for (int i : {kBetaM, 2}) EXPECT_GE(rows[k][2 + i], LobeWidthFloor(o, k)[i]) << kFurParamNames[i] << " at " << k;
+  }
+  EXPECT_DOUBLE_EQ(rows[0][2 + kBetaM], LobeWidthFloor(o, 0)[kBetaM]);
+  EXPECT_DOUBLE_EQ(rows[0][2 + kEta], init[kEta]);  // only the roughnesses are lifted
+}
+
 // --lm-start-pixels: the first subset has that many pixels, later ones grow
 // (never shrink) as the norm test asks, up to --lm-pixels; -v logs each
 // subset's size and gradient noise.

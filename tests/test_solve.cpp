@@ -102,6 +102,26 @@ TEST(LmStarts, TheStartTheCentreThenRandomPointsInsideTheBoundsWithFixedParamete
   EXPECT_EQ(LmStarts(init, {}, 1, 7).size(), 1u);
 }
 
+// The broad-lobe floor falls linearly from broad_floor of each roughness's
+// range to its lower bound, and holds only beta_m and beta_n.
+TEST(LobeWidthFloor, FallsLinearlyToTheBoundsOverTheBroadIterations) {
+  LmOptions o;
+  o.broad_outer = 10;
+  o.broad_floor = 0.3;
+  for (int k : {0, 5, 9, 10, 40}) {
+    const FurParams<double> floor = LobeWidthFloor(o, k);
+    const double left = k < 10 ? 1.0 - k / 10.0 : 0.0;
+    for (int i = 0; i < kNumFurParams; ++i) {
+      const ParamBounds& b = kFurParamBounds[i];
+      const double expected = (i == kBetaM || i == kBetaN) ? b.lower + 0.3 * b.range() * left : b.lower;
+      EXPECT_NEAR(floor[i], expected, 1e-12) << kFurParamNames[i] << " at " << k;
+    }
+  }
+  EXPECT_NEAR(LobeWidthFloor(o, 0)[kBetaN], 0.5 + 0.3 * 59.5, 1e-12);
+  o.broad_outer = 0;  // off: the spec's bounds from the first iteration
+  EXPECT_EQ(LobeWidthFloor(o, 0)[kBetaM], kFurParamBounds[kBetaM].lower);
+}
+
 // The ten parameters as Adam's vector, with their bounds.
 std::vector<AdamBounds> FurBounds() {
   std::vector<AdamBounds> bounds;

@@ -26,7 +26,7 @@ std::vector<int> ParseFixedParameters(const std::string& names) {
 }
 
 void ConfigureFurParameterBlock(ceres::Problem* problem, double* params,
-                                const std::vector<int>& fixed, double step_limit) {
+                                const std::vector<int>& fixed, double step_limit, const double* floor) {
   CHECK_GE(step_limit, 0.0);
   problem->AddParameterBlock(params, kNumFurParams);
   if (int(fixed.size()) == kNumFurParams) {
@@ -41,7 +41,9 @@ void ConfigureFurParameterBlock(ceres::Problem* problem, double* params,
     if (IsFixed(fixed, i)) continue;
     const ParamBounds& b = kFurParamBounds[i];
     const double reach = step_limit > 0.0 ? step_limit * b.range() : b.range();
-    problem->SetParameterLowerBound(params, i, std::max(b.lower, params[i] - reach));
+    double lower = std::max(b.lower, params[i] - reach);
+    if (floor != nullptr) lower = std::max(lower, std::min(floor[i], params[i]));
+    problem->SetParameterLowerBound(params, i, lower);
     problem->SetParameterUpperBound(params, i, std::min(b.upper, params[i] + reach));
   }
 }

@@ -82,6 +82,12 @@ void AddLmFlags(CLI::App& app, LmOptions* o) {
   app.add_option("--lm-settle-tolerance", o->settle_tolerance,
                  "LM: that agreement, as a fraction of each parameter's range")
       ->check(CLI::PositiveNumber);
+  app.add_option("--lm-broad-outer", o->broad_outer,
+                 "LM: outer iterations that hold beta_m and beta_n above a falling floor (broad lobes first; 0: none)")
+      ->check(CLI::Range(0, 100000));
+  app.add_option("--lm-broad-floor", o->broad_floor,
+                 "LM: that floor at the first outer iteration, as a fraction of each roughness's range")
+      ->check(CLI::Range(0.0, 1.0));
   app.add_option("--lm-starts", o->starts,
                  "LM: starts of the global phase (the given start, the box's centre, random points); 1: none")
       ->check(CLI::Range(1, 64));

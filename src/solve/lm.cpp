@@ -162,7 +162,7 @@ Subset DrawAndTrace(const Experiment& e, const LmOptions& o, int pixels, const P
 
 LmOuterStep LmOuterIteration(const Experiment& e, const LmOptions& o, int pixels, const PixelSampler& sampler,
                              Rng& rng, uint64_t seed, int k, const FurParams<double>& x, const Exposures& exposure,
-                             std::vector<std::string>* notes) {
+                             std::vector<std::string>* notes, const FurParams<double>* floor) {
   LmOuterStep out;
   const Stopwatch trace_clock;
   const Subset subset = DrawAndTrace(e, o, pixels, sampler, rng, seed, k, x);
@@ -180,7 +180,7 @@ LmOuterStep LmOuterIteration(const Experiment& e, const LmOptions& o, int pixels
   out.gradient_noise = GradientNoise(e, blocks, x);
   // The box: replayed paths stay good estimators only near the parameters
   // they were traced at.
-  ConfigureFurParameterBlock(&problem, y.v.data(), e.fixed, o.step_limit);
+  ConfigureFurParameterBlock(&problem, y.v.data(), e.fixed, o.step_limit, floor ? floor->v.data() : nullptr);
   ceres::Solver::Options options = SubsetSolverOptions(o, e.setup.threads);
   StopOnInterrupt stop;
   options.callbacks.push_back(&stop);
@@ -209,6 +209,16 @@ LmOuterStep LmOuterIteration(const Experiment& e, const LmOptions& o, int pixels
   out.step = out.finite ? y : x;
   out.exposure = at_x;
   return out;
+}
+
+FurParams<double> LobeWidthFloor(const LmOptions& o, int iteration) {
+  CHECK_GE(iteration, 0);
+  FurParams<double> floor;
+  for (int i = 0; i < kNumFurParams; ++i) floor[i] = kFurParamBounds[i].lower;
+  if (iteration >= o.broad_outer) return floor;
+  const double left = 1.0 - double(iteration) / double(o.broad_outer);
+  for (int i : {kBetaM, kBetaN}) floor[i] += o.broad_floor * kFurParamBounds[i].range() * left;
+  return floor;
 }
 
 int SubsetGrowth(int pixels, double gradient_noise, int max_pixels) {
@@ -294,9 +304,16 @@ bool AdvanceTrack(const Experiment& e, const LmOptions& o, const PixelSampler& s
                   std::vector<std::string>* notes) {
   for (int n = 0; n < count && !t->settled; ++n) {
     if (MustStop(clock, time_budget)) return false;
+    const int j = int(t->iterates.size());
+    const bool broad = j < o.broad_outer;
+    const FurParams<double> floor = LobeWidthFloor(o, j);
+    if (broad) {
+      for (int i : FreeParameters(e.fixed)) t->x[i] = std::max(t->x[i], floor[i]);
+    }
     LmOuterStep step;
     try {
-      step = LmOuterIteration(e, o, t->pixels, sampler, rng, seed, *k, t->x, t->exposure, notes);
+      step = LmOuterIteration(e, o, t->pixels, sampler, rng, seed, *k, t->x, t->exposure, notes,
+                              broad ? &floor : nullptr);
     } catch (const Interruption&) {
       return false;  // the iteration is incomplete: the estimate is that of the finished ones
     }
@@ -382,6 +399,7 @@ void Refine(const Experiment& e, const LmOptions& o, const PixelSampler& sampler
   r.deriv_spp = o.refine_deriv_spp;
   r.inner = o.refine_inner;
   r.settle_window = 0;
+  r.broad_outer = 0;
   // On light1's whole image the projected line search took 32-54 s of a
   // 35-59 s solve; without it the solve took 12-15 s, and no estimate moved
   // by more than 0.6% of a range.

@@ -53,9 +53,16 @@ struct LmOuterStep {
   double trace_seconds = 0.0;
   double solve_seconds = 0.0;
 };
+// `floor`, if given, raises the subset's lower bounds (LobeWidthFloor).
 LmOuterStep LmOuterIteration(const Experiment& e, const LmOptions& options, int pixels, const PixelSampler& sampler,
                              Rng& rng, uint64_t seed, int k, const FurParams<double>& x, const Exposures& exposure,
-                             std::vector<std::string>* notes);
+                             std::vector<std::string>* notes, const FurParams<double>* floor = nullptr);
+
+// The lower bounds of a track's outer iteration `iteration` (0-based) with
+// `broad_outer` > 0: the spec's lower bounds, but beta_m and beta_n at least
+// lower + broad_floor * range * (1 - iteration / broad_outer). From
+// `broad_outer` on, the spec's lower bounds.
+FurParams<double> LobeWidthFloor(const LmOptions& options, int iteration);
 
 // The pixels of the next subset, from this one's `pixels` and its gradient
 // noise: the norm test of Byrd, Chin, Nocedal and Wu (2012) asks a subset

@@ -60,6 +60,13 @@ struct LmOptions {
   // `starts` starts (LmStarts in solve/lm.h), judged by a probe of
   // `explore_probe_pixels` pixels x 2 x `explore_probe_spp` paths; LM goes on
   // from the best.
+  // > 0: broad lobes first. For the first `broad_outer` outer iterations of a
+  // track beta_m and beta_n are held above a floor that falls linearly from
+  // `broad_floor` of their ranges above their lower bounds to those bounds
+  // (LobeWidthFloor in solve/lm.h): a continuation from the smooth loss of
+  // broad lobes, which does not depend on the start.
+  int broad_outer = 0;
+  double broad_floor = 0.3;
   int starts = 1;
   int explore_outer = 4;
   int explore_probe_pixels = 2048;  // the probe's (solve/probe.h): 512 x 128 misjudged the seed truth

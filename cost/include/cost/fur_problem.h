@@ -18,8 +18,10 @@ std::vector<int> ParseFixedParameters(const std::string& names);
 // Adds the block (if needed), sets the spec's bounds on every free parameter
 // and freezes `fixed`. All parameters fixed: the block is constant. A
 // step_limit > 0 also keeps each free parameter within that fraction of its
-// range of its current value (a box trust region).
+// range of its current value (a box trust region). `floor`, if given, raises
+// each free parameter's lower bound to floor[i] (never above its current value).
 void ConfigureFurParameterBlock(ceres::Problem* problem, double* params,
-                                const std::vector<int>& fixed, double step_limit = 0.0);
+                                const std::vector<int>& fixed, double step_limit = 0.0,
+                                const double* floor = nullptr);
 
 }  // namespace hairceres
