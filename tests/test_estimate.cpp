@@ -105,8 +105,6 @@ std::string FixAllBut(const std::vector<int>& free) {
   return fix;
 }
 
-constexpr int kBetaM = 1, kEta = 3, kKappa = 5, kSigmaCA = 6, kSigmaMA = 8;
-
 // On the tiny scene's soft lights sigma_c_a, kappa and eta change the image
 // most (relative error 0.04-0.15 for the starts below, against 0.008 of noise
 // between 1024- and 4096-sample renders at the truth); beta_m and the other
@@ -154,7 +152,7 @@ TEST_F(EstimateTest, LmWithoutMedullaEstimatesAndRecoversSixParameters) {
   EXPECT_NE(last_.err.find("not estimated (no simulated effect shows them): kappa, sigma_m_s, sigma_m_a, g"),
             std::string::npos) << last_.err;
   const FurParams<double> est = Params(r["params"]);
-  for (int i : {kKappa, 7, kSigmaMA, 9}) {
+  for (int i : {kKappa, kSigmaMS, kSigmaMA, kG}) {
     EXPECT_EQ(est[i], i == kKappa ? 0.0 : init[i]) << kFurParamNames[i];  // bit-identical
     EXPECT_TRUE(r["uncertainty"][std::string(kFurParamNames[i])].is_null()) << kFurParamNames[i];
   }
@@ -403,7 +401,7 @@ TEST_F(EstimateTest, BroadLobesFirstHoldTheRoughnessesAboveTheFallingFloor) {
   const FurParams<double> init = SeedInitial();  // beta_m 3, beta_n 5: below the first floor
   const nlohmann::json r =
       Estimate("broad", init,
-               "--solver lm --fix " + FixAllBut({kBetaM, 2, kEta}) +
+               "--solver lm --fix " + FixAllBut({kBetaM, kBetaN, kEta}) +
                    " --lm-outer 4 --lm-settle-window 0 --lm-pixels 20 --lm-spp 32 --lm-deriv-spp 8"
                    " --lm-broad-outer 3 --lm-broad-floor 0.3");
   EXPECT_EQ(r["settings"]["lm_broad_outer"], 3);
@@ -414,7 +412,7 @@ TEST_F(EstimateTest, BroadLobesFirstHoldTheRoughnessesAboveTheFallingFloor) {
   o.broad_outer = 3;
   o.broad_floor = 0.3;
   for (int k = 0; k < 3; ++k) {
-    for (int i : {kBetaM, 2}) EXPECT_GE(rows[k][2 + i], LobeWidthFloor(o, k)[i]) << kFurParamNames[i] << " at " << k;
+    for (int i : {kBetaM, kBetaN}) EXPECT_GE(rows[k][2 + i], LobeWidthFloor(o, k)[i]) << kFurParamNames[i] << " at " << k;
   }
   EXPECT_DOUBLE_EQ(rows[0][2 + kBetaM], LobeWidthFloor(o, 0)[kBetaM]);
   EXPECT_DOUBLE_EQ(rows[0][2 + kEta], init[kEta]);  // only the roughnesses are lifted

@@ -56,10 +56,6 @@ struct LmOptions {
   int settle_window = 6;       // stopping rule (TailHasSettled); 0: never
   double settle_tolerance = 0.005;
   PixelSampling sampling = PixelSampling::kUniform;
-  // > 1: a global phase first. `explore_outer` outer iterations from each of
-  // `starts` starts (LmStarts in solve/lm.h), judged by a probe of
-  // `explore_probe_pixels` pixels x 2 x `explore_probe_spp` paths; LM goes on
-  // from the best.
   // > 0: broad lobes first. For the first `broad_outer` outer iterations of a
   // track beta_m and beta_n are held above a floor that falls linearly from
   // `broad_floor` of their ranges above their lower bounds to those bounds
@@ -67,6 +63,10 @@ struct LmOptions {
   // broad lobes, which does not depend on the start.
   int broad_outer = 0;
   double broad_floor = 0.3;
+  // > 1: a global phase first. `explore_outer` outer iterations from each of
+  // `starts` starts (LmStarts in solve/lm.h), judged by a probe of
+  // `explore_probe_pixels` pixels x 2 x `explore_probe_spp` paths; LM goes on
+  // from the best.
   int starts = 1;
   int explore_outer = 4;
   int explore_probe_pixels = 2048;  // the probe's (solve/probe.h): 512 x 128 misjudged the seed truth
