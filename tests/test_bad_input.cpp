@@ -439,7 +439,6 @@ TEST_F(BadInput, UnknownSolverOrSubcommandPrintsTheUsage) {
   ExpectUsageError(Run("--lm-pixels 0"), {"--lm-pixels"});
   ExpectUsageError(Run("--lm-initial-radius 0"), {"--lm-initial-radius"});
   ExpectUsageError(Run("--lm-line-search maybe"), {"--lm-line-search", "maybe"});
-  ExpectUsageError(Run("--lm-two-widths --lm-starts 2"), {"--lm-two-widths", "--lm-starts"});
   ExpectUsageError(Run("--threads many"), {"--threads"});
 }
 

@@ -418,39 +418,6 @@ TEST_F(EstimateTest, BroadLobesFirstHoldTheRoughnessesAboveTheFallingFloor) {
   EXPECT_DOUBLE_EQ(rows[0][2 + kEta], init[kEta]);  // only the roughnesses are lifted
 }
 
-// --lm-two-widths: two tracks of --lm-outer / 2 outer iterations from the
-// start, the second with broad lobes first; the note gives both tail
-// averages' probe losses and the estimate is the lower one's track, whose
-// rows alone are the history (the broad track's first row lifted onto the
-// floor, the narrow track's at the start).
-TEST_F(EstimateTest, TwoWidthsKeepTheTrackWhoseTailAverageTheProbeJudgesBest) {
-  const FurParams<double> init = SeedInitial();  // beta_m 3, beta_n 5: below the broad track's first floor
-  const nlohmann::json r =
-      Estimate("two_widths", init,
-               "--solver lm --fix " + FixAllBut({kBetaM, kBetaN, kEta}) +
-                   " --lm-outer 6 --lm-settle-window 0 --lm-pixels 40 --lm-spp 32 --lm-deriv-spp 8"
-                   " --lm-two-widths --lm-broad-outer 2");
-  EXPECT_EQ(r["settings"]["lm_two_widths"], true);
-  std::string note;
-  for (const auto& n : r["notes"]) {
-    if (n.get<std::string>().find("two widths' probe losses") != std::string::npos) note = n.get<std::string>();
-  }
-  ASSERT_FALSE(note.empty()) << r["notes"].dump();
-  EXPECT_NE(note.find("after 3 outer iterations each"), std::string::npos) << note;
-  const size_t narrow_at = note.find("narrow: "), broad_at = note.find("broad: ");
-  ASSERT_NE(narrow_at, std::string::npos) << note;
-  ASSERT_NE(broad_at, std::string::npos) << note;
-  const double narrow = std::stod(note.substr(narrow_at + 8)), broad = std::stod(note.substr(broad_at + 7));
-  ASSERT_TRUE(std::isfinite(narrow) && std::isfinite(broad)) << note;
-  const bool broad_chosen = broad < narrow;
-  EXPECT_NE(note.find(broad_chosen ? "the broad track's" : "the narrow track's"), std::string::npos) << note;
-  const std::vector<std::vector<double>> rows = History(dir_ / "two_widths" / "history.csv");
-  ASSERT_EQ(rows.size(), 3u);
-  LmOptions o;
-  o.broad_outer = 2;
-  EXPECT_DOUBLE_EQ(rows[0][2 + kBetaM], broad_chosen ? LobeWidthFloor(o, 0)[kBetaM] : init[kBetaM]) << note;
-}
-
 // --lm-start-pixels: the first subset has that many pixels, later ones grow
 // (never shrink) as the norm test asks, up to --lm-pixels; -v logs each
 // subset's size and gradient noise.

@@ -88,14 +88,9 @@ void AddLmFlags(CLI::App& app, LmOptions* o) {
   app.add_option("--lm-broad-floor", o->broad_floor,
                  "LM: that floor at the first outer iteration, as a fraction of each roughness's range")
       ->check(CLI::Range(0.0, 1.0));
-  CLI::Option* starts =
-      app.add_option("--lm-starts", o->starts,
-                     "LM: starts of the global phase (the given start, the box's centre, random points); 1: none")
-          ->check(CLI::Range(1, 64));
-  app.add_flag("--lm-two-widths", o->two_widths,
-               "LM: two tracks of --lm-outer / 2 outer iterations from the start, one with broad lobes first "
-               "(--lm-broad-outer, 15 if 0); the probe picks the better tail average")
-      ->excludes(starts);
+  app.add_option("--lm-starts", o->starts,
+                 "LM: starts of the global phase (the given start, the box's centre, random points); 1: none")
+      ->check(CLI::Range(1, 64));
   app.add_option("--lm-explore-outer", o->explore_outer, "LM: outer iterations from each start of the global phase")
       ->check(CLI::Range(1, 1000));
   AddEnumOption(app, "--lm-sampling", &o->sampling, SamplingNames(), "LM pixel sampling: uniform (default) or balanced");

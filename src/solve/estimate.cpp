@@ -89,7 +89,6 @@ nlohmann::json SettingsJson(const EstimateOptions& o, const Experiment& e) {
           {"lm_sampling", std::string(PixelSamplingName(o.lm.sampling))},
           {"lm_broad_outer", o.lm.broad_outer},
           {"lm_broad_floor", o.lm.broad_floor},
-          {"lm_two_widths", o.lm.two_widths},
           {"lm_starts", o.lm.starts},
           {"lm_explore_outer", o.lm.explore_outer},
           {"lm_refine_pixels", o.lm.refine_pixels},

@@ -5,8 +5,6 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <optional>
-#include <string>
 
 #include <ceres/ceres.h>
 #include <glog/logging.h>
@@ -338,46 +336,11 @@ bool AdvanceTrack(const Experiment& e, const LmOptions& o, const PixelSampler& s
   return true;
 }
 
-// The probe's choice among `points` (one per track; nullopt: a track with no
-// finished step, not judged): the lowest finite loss, else the first judged
-// point. `losses` gets each point's loss (NaN where not judged); false if no
-// probe ran (a single judged point, or interrupted).
-bool ChooseByProbe(const Experiment& e, const LmOptions& o, uint64_t seed,
-                   const std::vector<std::optional<Solution>>& points, size_t* best, std::vector<double>* losses) {
-  std::vector<size_t> judged;
-  std::vector<Solution> ends;
-  for (size_t i = 0; i < points.size(); ++i) {
-    if (!points[i]) continue;
-    judged.push_back(i);
-    ends.push_back(*points[i]);
-  }
-  CHECK(!judged.empty());
-  losses->assign(points.size(), std::numeric_limits<double>::quiet_NaN());
-  *best = judged.front();
-  if (judged.size() < 2 || Interrupted()) return false;
-  try {
-    const std::vector<double> l =
-        ProbeLosses(e, ends, {o.explore_probe_pixels, o.explore_probe_spp, HashSeed(seed, {0x14})});
-    for (size_t j = 0; j < judged.size(); ++j) (*losses)[judged[j]] = l[j];
-  } catch (const Interruption&) {
-    return false;
-  }
-  for (size_t i : judged) {
-    if (std::isfinite((*losses)[i]) && !((*losses)[i] >= (*losses)[*best])) *best = i;
-  }
-  return true;
-}
-
-// Stamps the chosen track's rows with the time of the choice: only then is
-// it the solver's estimate.
-void StampChoice(const Stopwatch& clock, LmTrack* track) {
-  for (HistoryRow& row : track->history) row.seconds = clock.Seconds();
-}
-
 // The global phase: `explore_outer` outer iterations from each of LmStarts,
 // then the track whose end has the lowest probe loss (common pixels and path
 // seeds for every end, so their differences carry little noise) is the one
-// LM goes on with.
+// LM goes on with. Its rows before the choice are stamped with the time of
+// the choice: only then is it the solver's estimate.
 LmTrack ExploreStarts(const Experiment& e, const LmOptions& o, const PixelSampler& sampler, Rng& rng, uint64_t seed,
                       const Stopwatch& clock, double time_budget, int* k, SolveResult* result) {
   const std::vector<FurParams<double>> starts = LmStarts(e.init, e.fixed, o.starts, seed);
@@ -390,69 +353,36 @@ LmTrack ExploreStarts(const Experiment& e, const LmOptions& o, const PixelSample
       break;
     }
   }
-  std::vector<std::optional<Solution>> ends(tracks.size());
+  // Only tracks with a finished step are judged.
+  std::vector<size_t> judged;
+  std::vector<Solution> ends;
   for (size_t i = 0; i < tracks.size(); ++i) {
-    if (!tracks[i].iterates.empty()) ends[i] = Solution{tracks[i].x, tracks[i].exposure};
+    if (tracks[i].iterates.empty()) continue;
+    judged.push_back(i);
+    ends.push_back({tracks[i].x, tracks[i].exposure});
   }
-  if (std::none_of(ends.begin(), ends.end(), [](const auto& p) { return p.has_value(); })) {
-    return StartTrack(e, o, e.init);
-  }
-  size_t best = 0;
-  std::vector<double> losses;
-  std::string summary;
-  if (ChooseByProbe(e, o, seed, ends, &best, &losses)) {
-    summary = "starts' probe losses after " + std::to_string(o.explore_outer) + " outer iterations:";
-    for (size_t i = 0; i < tracks.size(); ++i) summary += " " + std::to_string(i + 1) + ": " + std::to_string(losses[i]);
-  } else {
-    summary = "the starts were not judged (interrupted, out of time or a single finished track)";
-  }
-  AddNote(&result->notes, summary + "; going on from start " + std::to_string(best + 1) + " " +
-                              FurParamsToJson(starts[best]).dump());
-  StampChoice(clock, &tracks[best]);
-  return std::move(tracks[best]);
-}
-
-// Two widths (LmOptions::two_widths): a track from the start as it is and one
-// with broad lobes first, max_outer / 2 outer iterations each; the probe
-// judges their tail averages, the estimates they would give, and the
-// estimate is the better one's. No track goes on: the outer iterations are
-// max_outer in all.
-LmTrack TwoWidths(const Experiment& e, const LmOptions& o, const PixelSampler& sampler, Rng& rng, uint64_t seed,
-                  const Stopwatch& clock, double time_budget, int* k, SolveResult* result) {
-  LmOptions narrow = o, broad = o;
-  narrow.broad_outer = 0;
-  broad.broad_outer = o.broad_outer > 0 ? o.broad_outer : kTwoWidthsBroadOuter;
-  const LmOptions* options[2] = {&narrow, &broad};
-  const char* names[2] = {"narrow", "broad"};
-  const int each = std::max(1, o.max_outer / 2);
-  std::vector<LmTrack> tracks;
-  for (int i = 0; i < 2; ++i) {
-    tracks.push_back(StartTrack(e, *options[i], e.init));
-    const std::string label = std::string("lm ") + names[i];
-    if (!AdvanceTrack(e, *options[i], sampler, rng, seed, each, label.c_str(), clock, time_budget, k, &tracks[i],
-                      &result->notes)) {
-      break;
+  if (judged.empty()) return StartTrack(e, o, e.init);
+  std::vector<double> losses(tracks.size(), std::numeric_limits<double>::quiet_NaN());
+  bool probed = false;
+  if (judged.size() > 1 && !Interrupted()) {
+    try {
+      const std::vector<double> l =
+          ProbeLosses(e, ends, {o.explore_probe_pixels, o.explore_probe_spp, HashSeed(seed, {0x14})});
+      for (size_t j = 0; j < judged.size(); ++j) losses[judged[j]] = l[j];
+      probed = true;
+    } catch (const Interruption&) {
     }
   }
-  std::vector<std::optional<Solution>> tails(tracks.size());
+  size_t best = judged.front();
+  std::string summary = "starts' probe losses after " + std::to_string(o.explore_outer) + " outer iterations:";
   for (size_t i = 0; i < tracks.size(); ++i) {
-    const LmTrack& t = tracks[i];
-    if (t.iterates.empty()) continue;
-    tails[i] = Solution{TailAverage(t.iterates, e.init, e.fixed),
-                        TailAverageExposures(t.exposure_iterates, e.StartExposures())};
+    summary += " " + std::to_string(i + 1) + ": " + std::to_string(losses[i]);
+    if (std::isfinite(losses[i]) && !(losses[i] >= losses[best])) best = i;
   }
-  if (!tails[0]) return std::move(tracks[0]);  // nothing finished: the estimate is the start
-  size_t best = 0;
-  std::vector<double> losses;
-  std::string summary;
-  if (ChooseByProbe(e, o, seed, tails, &best, &losses)) {
-    summary = "two widths' probe losses at their tail averages after " + std::to_string(each) +
-              " outer iterations each: narrow: " + std::to_string(losses[0]) + " broad: " + std::to_string(losses[1]);
-  } else {
-    summary = "the two widths were not judged (interrupted, out of time or a single finished track)";
-  }
-  AddNote(&result->notes, summary + "; the estimate is the " + names[best] + " track's");
-  StampChoice(clock, &tracks[best]);
+  if (!probed) summary = "the starts were not judged (interrupted, out of time or a single finished track)";
+  AddNote(&result->notes, summary + "; going on from start " + std::to_string(best + 1) + " " +
+                              FurParamsToJson(starts[best]).dump());
+  for (HistoryRow& row : tracks[best].history) row.seconds = clock.Seconds();
   return std::move(tracks[best]);
 }
 
@@ -514,15 +444,10 @@ SolveResult SolveLm(const Experiment& e, const LmOptions& o, uint64_t seed, doub
   const PixelSampler sampler(e.pool, o.sampling);
   Rng rng(HashSeed(seed, {0x11}));
   int k = 0;
-  LmTrack track;
-  if (o.two_widths) {
-    track = TwoWidths(e, o, sampler, rng, seed, clock, time_budget, &k, &result);
-  } else {
-    track = o.starts > 1 ? ExploreStarts(e, o, sampler, rng, seed, clock, time_budget, &k, &result)
-                         : StartTrack(e, o, e.init);
-    AdvanceTrack(e, o, sampler, rng, seed, o.max_outer - int(track.iterates.size()), "lm", clock, time_budget, &k,
-                 &track, &result.notes);
-  }
+  LmTrack track = o.starts > 1 ? ExploreStarts(e, o, sampler, rng, seed, clock, time_budget, &k, &result)
+                               : StartTrack(e, o, e.init);
+  AdvanceTrack(e, o, sampler, rng, seed, o.max_outer - int(track.iterates.size()), "lm", clock, time_budget, &k,
+               &track, &result.notes);
   result.params = TailAverage(track.iterates, e.init, e.fixed);
   result.exposure = TailAverageExposures(track.exposure_iterates, e.StartExposures());
   result.iterations = int(track.iterates.size());

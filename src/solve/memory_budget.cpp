@@ -374,8 +374,8 @@ void AddEstimateMemory(const MemoryModel& m, const EstimateOptions& o, MemoryEst
     est->phases.push_back(AdamMemory(m, o.adam));
   } else {
     est->phases.push_back(LmMemory(m, o.lm));
-    // The global phase's judge (--lm-starts, --lm-two-widths).
-    if (o.lm.starts > 1 || o.lm.two_widths) est->phases.push_back(ProbeMemory(m, {o.lm.explore_probe_pixels, o.lm.explore_probe_spp}));
+    // The global phase's judge (--lm-starts).
+    if (o.lm.starts > 1) est->phases.push_back(ProbeMemory(m, {o.lm.explore_probe_pixels, o.lm.explore_probe_spp}));
     if (o.lm.refine_pixels > 0) est->phases.push_back(LmRefineMemory(m, o.lm));
   }
   const EvaluationOptions& ev = o.evaluation;

@@ -40,10 +40,6 @@ struct ExperimentOptions {
   uint64_t memory_limit = 0;
 };
 
-// The broad track's falling floor under two widths when --lm-broad-outer is 0:
-// the K of the broad-lobe notebook, fixed before its first run.
-constexpr int kTwoWidthsBroadOuter = 15;
-
 // Levenberg-Marquardt on stochastic pixel subsets (src/solve/lm.h).
 struct LmOptions {
   int pixels = 128;            // pixels per outer iteration (with start_pixels: at most)
@@ -67,13 +63,6 @@ struct LmOptions {
   // broad lobes, which does not depend on the start.
   int broad_outer = 0;
   double broad_floor = 0.3;
-  // True: two tracks from the start, each of max_outer / 2 outer iterations,
-  // one as it is and one with broad lobes first (`broad_outer`, or
-  // kTwoWidthsBroadOuter if 0); the global phase's probe (explore_probe_*)
-  // judges their tail averages
-  // and the estimate is the better one's. Each lobe width has a basin on the
-  // far side of it, and each track finds the near one.
-  bool two_widths = false;
   // > 1: a global phase first. `explore_outer` outer iterations from each of
   // `starts` starts (LmStarts in solve/lm.h), judged by a probe of
   // `explore_probe_pixels` pixels x 2 x `explore_probe_spp` paths; LM goes on
