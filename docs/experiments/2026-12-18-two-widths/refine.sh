@@ -1,6 +1,7 @@
 #!/bin/bash
 # Broad lobes first, then one solve on the whole image (--lm-refine-pixels 1000000: every covered pixel
-# once, the refinement's defaults), on the seven suite truths with determined parameters, from the
+# once, the refinement's defaults), on the suite truths with determined parameters (uniform1 of 2026, one
+# determined parameter, was left out for time: the last line did not run), from the
 # seed's start, with each suite's estimate seed and evaluation paths: refine.sh HAIRCERES_BINARY OUT
 # (from the repository root; targets from HAIRCERES_CACHE_DIR).
 set -u
