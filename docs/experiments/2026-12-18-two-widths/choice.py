@@ -23,6 +23,7 @@ def choice(r):
 print("| truths | truth | kept | probe: narrow | probe: broad | beta_n error % | RMS % | one start RMS % | broad first RMS % |")
 print("|---|---|---|---|---|---|---|---|---|")
 kept = {"narrow": 0, "broad": 0}
+sums = [0.0, 0.0, 0.0]  # RMS: two widths, one start, broad first
 for k in ["2027", "2026", "2028"]:
     for t in ["seed", "uniform1", "uniform2", "light1", "light2"]:
         r = json.load(open(T + "/runs/s%s/%s/result.json" % (k, t)))
@@ -34,5 +35,7 @@ for k in ["2027", "2026", "2028"]:
         c, n, b = choice(r)
         kept[c] += 1
         e = 100 * abs(r["params"]["beta_n"] - r["truth"]["beta_n"]) / 59.5
+        for i, v in enumerate((rms(r), base, rms(w))): sums[i] += v
         print("| %s | %s | %s | %.4f | %.4f | %.1f | %.1f | %.1f | %.1f |" % (k, t, c, n, b, e, rms(r), base, rms(w)))
 print("\nkept:", kept)
+print("mean RMS %%: two widths %.1f, one start %.1f, broad first %.1f" % tuple(x / 15 for x in sums))

@@ -1,4 +1,5 @@
 #!/bin/bash
+# --lm-two-widths was reverted (d4e26a3): HAIRCERES_BINARY must be built from 6b2261e.
 # Broad lobes first on the fresh truths of the 2029 suite (whose own estimates are two
 # widths), from the seed's start, with the suite's estimate seed and evaluation paths:
 # r2029.sh HAIRCERES_BINARY SUITE_OUT OUT. Each truth waits for the suite's estimate of it, so that its

@@ -1,4 +1,5 @@
 #!/bin/bash
+# --lm-two-widths was reverted (d4e26a3): HAIRCERES_BINARY must be built from 6b2261e.
 # Two widths (--lm-two-widths) on the suite truths of --seed 2027, 2026 and 2028, from the seed's start,
 # with each suite's estimate seed and evaluation paths, as the broad-lobe notebook ran them:
 # run.sh HAIRCERES_BINARY OUT (from the repository root; the targets come from HAIRCERES_CACHE_DIR,
