@@ -122,6 +122,23 @@ TEST(LobeWidthFloor, FallsLinearlyToTheBoundsOverTheBroadIterations) {
   EXPECT_EQ(LobeWidthFloor(o, 0)[kBetaM], kFurParamBounds[kBetaM].lower);
 }
 
+// By default broad lobes first takes 30% of the outer iterations, whatever
+// their number; an explicit count (0 included) wins.
+TEST(LobeWidthFloor, TakesItsShareOfTheOuterIterationsByDefault) {
+  LmOptions o;
+  EXPECT_EQ(o.BroadOuter(), 15);  // of the default 50
+  o.max_outer = 16;
+  EXPECT_EQ(o.BroadOuter(), 5);
+  EXPECT_GT(LobeWidthFloor(o, 4)[kBetaN], kFurParamBounds[kBetaN].lower);
+  EXPECT_EQ(LobeWidthFloor(o, 5)[kBetaN], kFurParamBounds[kBetaN].lower);
+  o.max_outer = 1;
+  EXPECT_EQ(o.BroadOuter(), 0);
+  o.broad_outer = 0;
+  o.max_outer = 50;
+  EXPECT_EQ(o.BroadOuter(), 0);
+  EXPECT_EQ(LobeWidthFloor(o, 0)[kBetaM], kFurParamBounds[kBetaM].lower);
+}
+
 // The ten parameters as Adam's vector, with their bounds.
 std::vector<AdamBounds> FurBounds() {
   std::vector<AdamBounds> bounds;

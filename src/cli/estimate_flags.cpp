@@ -83,7 +83,8 @@ void AddLmFlags(CLI::App& app, LmOptions* o) {
                  "LM: that agreement, as a fraction of each parameter's range")
       ->check(CLI::PositiveNumber);
   app.add_option("--lm-broad-outer", o->broad_outer,
-                 "LM: outer iterations that hold beta_m and beta_n above a falling floor (broad lobes first; 0: none)")
+                 "LM: outer iterations that hold beta_m and beta_n above a falling floor (broad lobes first; default "
+                 "30% of --lm-outer; 0: none)")
       ->check(CLI::Range(0, 100000));
   app.add_option("--lm-broad-floor", o->broad_floor,
                  "LM: that floor at the first outer iteration, as a fraction of each roughness's range")

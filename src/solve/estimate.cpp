@@ -87,7 +87,7 @@ nlohmann::json SettingsJson(const EstimateOptions& o, const Experiment& e) {
           {"lm_settle_tolerance", o.lm.settle_tolerance},
           {"lm_max_outer", o.lm.max_outer},
           {"lm_sampling", std::string(PixelSamplingName(o.lm.sampling))},
-          {"lm_broad_outer", o.lm.broad_outer},
+          {"lm_broad_outer", o.lm.BroadOuter()},
           {"lm_broad_floor", o.lm.broad_floor},
           {"lm_starts", o.lm.starts},
           {"lm_explore_outer", o.lm.explore_outer},

@@ -215,8 +215,9 @@ FurParams<double> LobeWidthFloor(const LmOptions& o, int iteration) {
   CHECK_GE(iteration, 0);
   FurParams<double> floor;
   for (int i = 0; i < kNumFurParams; ++i) floor[i] = kFurParamBounds[i].lower;
-  if (iteration >= o.broad_outer) return floor;
-  const double left = 1.0 - double(iteration) / double(o.broad_outer);
+  const int broad_outer = o.BroadOuter();
+  if (iteration >= broad_outer) return floor;
+  const double left = 1.0 - double(iteration) / double(broad_outer);
   for (int i : {kBetaM, kBetaN}) floor[i] += o.broad_floor * kFurParamBounds[i].range() * left;
   return floor;
 }
@@ -305,7 +306,7 @@ bool AdvanceTrack(const Experiment& e, const LmOptions& o, const PixelSampler& s
   for (int n = 0; n < count && !t->settled; ++n) {
     if (MustStop(clock, time_budget)) return false;
     const int j = int(t->iterates.size());
-    const bool broad = j < o.broad_outer;
+    const bool broad = j < o.BroadOuter();
     const FurParams<double> floor = LobeWidthFloor(o, j);
     if (broad) {
       for (int i : FreeParameters(e.fixed)) t->x[i] = std::max(t->x[i], floor[i]);

@@ -59,9 +59,9 @@ LmOuterStep LmOuterIteration(const Experiment& e, const LmOptions& options, int 
                              std::vector<std::string>* notes, const FurParams<double>* floor = nullptr);
 
 // The lower bounds of a track's outer iteration `iteration` (0-based) with
-// `broad_outer` > 0: the spec's lower bounds, but beta_m and beta_n at least
-// lower + broad_floor * range * (1 - iteration / broad_outer). From
-// `broad_outer` on, the spec's lower bounds.
+// B = BroadOuter() > 0: the spec's lower bounds, but beta_m and beta_n at
+// least lower + broad_floor * range * (1 - iteration / B). From B on, the
+// spec's lower bounds.
 FurParams<double> LobeWidthFloor(const LmOptions& options, int iteration);
 
 // The pixels of the next subset, from this one's `pixels` and its gradient

@@ -1,5 +1,7 @@
 #include "solve/options.h"
 
+#include <cmath>
+
 namespace hairceres {
 
 std::string_view SolverName(Solver solver) { return solver == Solver::kAdam ? "adam" : "lm"; }
@@ -18,6 +20,10 @@ std::optional<PixelSampling> PixelSamplingFromName(std::string_view name) {
   if (name == "uniform") return PixelSampling::kUniform;
   if (name == "balanced") return PixelSampling::kBalanced;
   return std::nullopt;
+}
+
+int LmOptions::BroadOuter() const {
+  return broad_outer >= 0 ? broad_outer : int(std::lround(kBroadShare * max_outer));
 }
 
 }  // namespace hairceres

@@ -40,6 +40,9 @@ struct ExperimentOptions {
   uint64_t memory_limit = 0;
 };
 
+// The share of the outer iterations that broad lobes first takes by default.
+inline constexpr double kBroadShare = 0.3;
+
 // Levenberg-Marquardt on stochastic pixel subsets (src/solve/lm.h).
 struct LmOptions {
   int pixels = 128;            // pixels per outer iteration (with start_pixels: at most)
@@ -56,12 +59,13 @@ struct LmOptions {
   int settle_window = 6;       // stopping rule (TailHasSettled); 0: never
   double settle_tolerance = 0.005;
   PixelSampling sampling = PixelSampling::kUniform;
-  // > 0: broad lobes first. For the first `broad_outer` outer iterations of a
-  // track beta_m and beta_n are held above a floor that falls linearly from
+  // Broad lobes first. For the first BroadOuter() outer iterations of a track
+  // beta_m and beta_n are held above a floor that falls linearly from
   // `broad_floor` of their ranges above their lower bounds to those bounds
   // (LobeWidthFloor in solve/lm.h): a continuation from the smooth loss of
-  // broad lobes, which does not depend on the start.
-  int broad_outer = 0;
+  // broad lobes, which does not depend on the start. -1: kBroadShare of
+  // max_outer (15 of 50, as measured on the suites); 0: none.
+  int broad_outer = -1;
   double broad_floor = 0.3;
   // > 1: a global phase first. `explore_outer` outer iterations from each of
   // `starts` starts (LmStarts in solve/lm.h), judged by a probe of
@@ -82,6 +86,8 @@ struct LmOptions {
   int refine_spp = 1024;
   int refine_deriv_spp = 128;
   int refine_inner = 10;
+
+  int BroadOuter() const;  // broad_outer, or its share of max_outer when -1
 };
 
 // Adam as the paper ran it (src/solve/adam.h).
