@@ -118,7 +118,11 @@ TEST_F(EstimateTest, LmRecoversThreeParameters) {
                    " --lm-outer 16 --lm-pixels 100 --lm-spp 64 --lm-deriv-spp 128 --seed 2");
   const FurParams<double> truth = SeedTruth(), est = Params(r["params"]);
   for (int i : {kEta, kKappa, kSigmaCA}) {
-    ASSERT_TRUE(r["uncertainty"][std::string(kFurParamNames[i])].is_number()) << kFurParamNames[i];
+    const std::string name(kFurParamNames[i]);
+    ASSERT_TRUE(r["uncertainty"][name].is_number()) << name;
+    // The images' sd widened by the tail's scatter (5 of 16 iterates).
+    ASSERT_TRUE(r["scatter"][name].is_number()) << name;
+    EXPECT_GE(r["uncertainty"][name].get<double>(), r["scatter"][name].get<double>()) << name;
     // Within 8% of the bound range and three times closer than the start:
     // with seeds 1 and 3 the errors were 5.2% and 0.4% (eta), 2.0% and 0.6%
     // (kappa), 0.1% and 0.3% (sigma_c_a) of the range, at least 3.8 times
@@ -274,6 +278,10 @@ TEST_F(EstimateTest, ResultJsonHasTheDocumentedSchema) {
   }
   EXPECT_TRUE(r["uncertainty"]["sigma_c_a"].is_number());
   EXPECT_TRUE(r["uncertainty"]["beta_m"].is_null());  // fixed
+  // Two outer iterations leave a tail of one: no scatter to widen by.
+  ASSERT_TRUE(r["scatter"].is_object());
+  EXPECT_EQ(r["scatter"].size(), size_t(kNumFurParams));
+  EXPECT_TRUE(r["scatter"]["sigma_c_a"].is_null());
   // The Fisher verdict at the estimate, one per parameter; "undetermined"
   // lists the parameters whose uncertainty is null.
   ASSERT_TRUE(r["verdict"].is_object());

@@ -80,6 +80,22 @@ TEST(TailAverage, MeansTheLastThirdAndKeepsFixedParameters) {
   EXPECT_EQ(TailAverage(outside, init, {})[kAlpha], kFurParamBounds[kAlpha].upper);
 }
 
+// The scatter is the sample sd over the same iterates: null for fixed
+// parameters and below two of them.
+TEST(TailScatter, IsTheSdOfTheAveragedIteratesAndNullBelowTwo) {
+  const FurParams<double> init = SeedInitial();
+  std::vector<FurParams<double>> iterates(9, init);
+  for (int k = 0; k < 9; ++k) iterates[k][kEta] = 1.1 + 0.01 * k;
+  const auto sd = TailScatter(iterates, {kG});
+  ASSERT_TRUE(sd[kEta]);
+  EXPECT_NEAR(*sd[kEta], 0.01, 1e-12);  // 1.16, 1.17, 1.18
+  ASSERT_TRUE(sd[kAlpha]);
+  EXPECT_EQ(*sd[kAlpha], 0.0);
+  EXPECT_FALSE(sd[kG]);
+  EXPECT_FALSE(TailScatter(std::vector<FurParams<double>>(5, init), {})[kEta]);  // a tail of one
+  EXPECT_TRUE(TailScatter(std::vector<FurParams<double>>(6, init), {})[kEta]);
+}
+
 TEST(LmStarts, TheStartTheCentreThenRandomPointsInsideTheBoundsWithFixedParametersKept) {
   const FurParams<double> init = SeedInitial();
   const std::vector<FurParams<double>> starts = LmStarts(init, {kG}, 5, 7);

@@ -1,6 +1,7 @@
 #include "solve/estimate.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -43,7 +44,11 @@ RunRecord Record(const Experiment& e, const EstimateOptions& o, const SolveResul
   r.params = result.params;
   r.init = e.init;
   r.truth = e.truth;
-  r.uncertainty = ev.uncertainty.sd;
+  r.scatter = result.scatter;
+  for (int i = 0; i < kNumFurParams; ++i) {
+    const std::optional<double>& sd = ev.uncertainty.sd[i];
+    r.uncertainty[i] = sd && result.scatter[i] ? std::hypot(*sd, *result.scatter[i]) : sd;
+  }
   r.image_rel_mse = ev.image_rel_mse;
   r.init_image_rel_mse = ev.init_image_rel_mse;
   r.error_map_max = ev.error_map_max;

@@ -245,10 +245,15 @@ bool TailHasSettled(const std::vector<FurParams<double>>& iterates, const std::v
   return true;
 }
 
+namespace {
+// The iterates the estimate averages: the last third, at least one.
+int TailLength(size_t iterates) { return std::max(1, int(iterates) / 3); }
+}  // namespace
+
 FurParams<double> TailAverage(const std::vector<FurParams<double>>& iterates, const FurParams<double>& init,
                               const std::vector<int>& fixed) {
   const int n = int(iterates.size());
-  const int tail = std::max(1, n / 3);
+  const int tail = TailLength(iterates.size());
   FurParams<double> mean = init;
   if (n == 0) return mean;
   for (int i : FreeParameters(fixed)) {
@@ -262,7 +267,7 @@ FurParams<double> TailAverage(const std::vector<FurParams<double>>& iterates, co
 Exposures TailAverageExposures(const std::vector<Exposures>& iterates, const Exposures& start) {
   const int n = int(iterates.size());
   if (n == 0) return start;
-  const int tail = std::max(1, n / 3);
+  const int tail = TailLength(iterates.size());
   Exposures mean(start.size());
   for (size_t v = 0; v < start.size(); ++v) {
     double sum = 0.0;  // in log space, where LM steps
@@ -270,6 +275,22 @@ Exposures TailAverageExposures(const std::vector<Exposures>& iterates, const Exp
     mean[v] = std::exp(sum / tail);
   }
   return mean;
+}
+
+std::array<std::optional<double>, kNumFurParams> TailScatter(const std::vector<FurParams<double>>& iterates,
+                                                             const std::vector<int>& fixed) {
+  std::array<std::optional<double>, kNumFurParams> sd;
+  const int n = int(iterates.size());
+  const int tail = TailLength(iterates.size());
+  if (tail < 2) return sd;
+  for (int i : FreeParameters(fixed)) {
+    double sum = 0.0, squares = 0.0;
+    for (int j = n - tail; j < n; ++j) sum += iterates[j][i];
+    const double mean = sum / tail;
+    for (int j = n - tail; j < n; ++j) squares += (iterates[j][i] - mean) * (iterates[j][i] - mean);
+    sd[i] = std::sqrt(squares / (tail - 1));
+  }
+  return sd;
 }
 
 namespace {
@@ -419,6 +440,7 @@ void Refine(const Experiment& e, const LmOptions& o, const PixelSampler& sampler
   if (refined.iterates.empty()) return;
   result->params = refined.x;
   result->exposure = refined.exposure;
+  result->scatter = {};  // one whole-image solve: no iterates to measure it by
   result->iterations += int(refined.iterates.size());
   AddNote(&result->notes, "refined on " + std::to_string(pixels) + " pixels (" +
                               std::to_string(refined.iterates.size()) + " outer iterations)");
@@ -451,6 +473,7 @@ SolveResult SolveLm(const Experiment& e, const LmOptions& o, uint64_t seed, doub
                &track, &result.notes);
   result.params = TailAverage(track.iterates, e.init, e.fixed);
   result.exposure = TailAverageExposures(track.exposure_iterates, e.StartExposures());
+  result.scatter = TailScatter(track.iterates, e.fixed);
   result.iterations = int(track.iterates.size());
   if (o.refine_pixels > 0) Refine(e, o, sampler, rng, seed, clock, time_budget, &k, &track, &result);
   result.history = std::move(track.history);

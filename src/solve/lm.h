@@ -85,5 +85,12 @@ FurParams<double> TailAverage(const std::vector<FurParams<double>>& iterates, co
                               const std::vector<int>& fixed);
 // The same for the exposures, in log space (where LM steps); `start` if none.
 Exposures TailAverageExposures(const std::vector<Exposures>& iterates, const Exposures& start);
+// The sample sd of the free parameters over the iterates TailAverage
+// averages; null for fixed ones and with fewer than two such iterates. The
+// iterates wander over many outer iterations, so the sd of their mean is
+// close to their own sd, not a sqrt(n) smaller
+// (docs/experiments/2026-12-18-calibration.md).
+std::array<std::optional<double>, kNumFurParams> TailScatter(const std::vector<FurParams<double>>& iterates,
+                                                             const std::vector<int>& fixed);
 
 }  // namespace hairceres

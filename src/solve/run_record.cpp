@@ -65,12 +65,17 @@ std::string RunRecord::scene() const { return settings.value("scene", std::strin
 
 json RunRecordToJson(const RunRecord& r) {
   json uncertainty = json::object();
-  for (int i = 0; i < kNumFurParams; ++i) uncertainty[std::string(kFurParamNames[i])] = OptionalJson(r.uncertainty[i]);
+  json scatter = json::object();
+  for (int i = 0; i < kNumFurParams; ++i) {
+    uncertainty[std::string(kFurParamNames[i])] = OptionalJson(r.uncertainty[i]);
+    scatter[std::string(kFurParamNames[i])] = OptionalJson(r.scatter[i]);
+  }
   json j = {{"solver", std::string(SolverName(r.solver))},
             {"params", FurParamsToJson(r.params)},
             {"init", FurParamsToJson(r.init)},
             {"truth", r.truth ? FurParamsToJson(*r.truth) : json(nullptr)},
             {"uncertainty", uncertainty},
+            {"scatter", scatter},
             {"image_rel_mse", OptionalJson(r.image_rel_mse)},
             {"init_image_rel_mse", OptionalJson(r.init_image_rel_mse)},
             {"error_map_max", OptionalJson(r.error_map_max)},
@@ -114,6 +119,7 @@ RunRecord RunRecordFromJson(const json& j, const std::string& source) {
     if (j.at("truth").is_object()) r.truth = FurParamsFromJson(j["truth"], source + " truth");
     for (int i = 0; i < kNumFurParams; ++i) {
       r.uncertainty[i] = OptionalNumber(j.at("uncertainty"), kFurParamNames[i].data());
+      r.scatter[i] = OptionalNumber(j.value("scatter", json::object()), kFurParamNames[i].data());  // older: none
     }
     r.image_rel_mse = OptionalNumber(j, "image_rel_mse");
     r.init_image_rel_mse = OptionalNumber(j, "init_image_rel_mse");

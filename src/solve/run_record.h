@@ -27,7 +27,10 @@ struct RunRecord {
   Solver solver = Solver::kLm;
   FurParams<double> params, init;
   std::optional<FurParams<double>> truth;
-  std::array<std::optional<double>, kNumFurParams> uncertainty;  // null: fixed or undetermined
+  // The images' sd at the estimate widened by the estimator's own scatter,
+  // sqrt(sd^2 + scatter^2); null: fixed or undetermined.
+  std::array<std::optional<double>, kNumFurParams> uncertainty;
+  std::array<std::optional<double>, kNumFurParams> scatter;      // SolveResult::scatter
   std::optional<double> image_rel_mse, init_image_rel_mse;      // null: not evaluated
   std::optional<double> error_map_max;                          // the top of error.png's scale
   std::vector<std::string> views;                               // the scene's view names

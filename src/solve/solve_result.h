@@ -1,6 +1,8 @@
 // What a solver returns: its estimate and the trace of how it got there.
 #pragma once
 
+#include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,6 +29,11 @@ struct HistoryRow {
 struct SolveResult {
   FurParams<double> params;
   Exposures exposure;  // per view
+  // The sd of the iterates the estimate averages (LM's tail, TailScatter):
+  // the estimator's own scatter, which the images' uncertainty does not
+  // hold. Null where not measured (fixed, fewer than two iterates, Adam, a
+  // refined estimate).
+  std::array<std::optional<double>, kNumFurParams> scatter;
   std::vector<HistoryRow> history;
   int iterations = 0;
   double wall_seconds = 0.0;
