@@ -96,6 +96,27 @@ FurParams<double> TruthExcept(const std::vector<std::pair<int, double>>& changes
   return p;
 }
 
+// The uncertainty's invariants: a reported sd is the images' (at most 10%
+// of the range, the undetermined verdict's threshold) widened by the
+// scatter; "undetermined" names exactly the free parameters left null.
+// Returns how many free parameters are null.
+int ExpectUncertaintyInvariants(const nlohmann::json& r) {
+  std::vector<std::string> null;
+  for (int i = 0; i < kNumFurParams; ++i) {
+    const std::string name(kFurParamNames[i]);
+    if (r["verdict"][name] == "fixed") continue;
+    if (r["uncertainty"][name].is_null()) {
+      null.push_back(name);
+      continue;
+    }
+    const double u = r["uncertainty"][name], s = r["scatter"][name].is_number() ? r["scatter"][name].get<double>() : 0.0;
+    EXPECT_GE(u, s) << name;
+    EXPECT_LE(std::sqrt(u * u - s * s), 0.1 * kFurParamBounds[i].range() * (1 + 1e-12)) << name;
+  }
+  EXPECT_EQ(r["undetermined"], nlohmann::json(null));
+  return int(null.size());
+}
+
 std::string FixAllBut(const std::vector<int>& free) {
   std::string fix;
   for (int i = 0; i < kNumFurParams; ++i) {
@@ -173,6 +194,7 @@ TEST_F(EstimateTest, LmWithoutMedullaEstimatesAndRecoversSixParameters) {
     EXPECT_LT(std::abs(est[i] - truth[i]), 0.7 * std::abs(init[i] - truth[i])) << kFurParamNames[i];
   }
   EXPECT_LT(r["image_rel_mse"].get<double>(), r["init_image_rel_mse"].get<double>());
+  ExpectUncertaintyInvariants(r);
 }
 
 // A photograph as a user would fit it: the tiny scene rendered at a truth

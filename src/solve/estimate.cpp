@@ -162,8 +162,8 @@ RunRecord Estimate(const Experiment& e, const EstimateOptions& o) {
   }
   if (!ev.uncertainty.undetermined.empty()) {
     std::fprintf(stderr,
-                 "warning: the images cannot determine %s (uncertainty null: J is near-singular along them, or "
-                 "their sampling noise outweighs their signal there)\n",
+                 "warning: the images cannot determine %s (uncertainty null: J is near-singular along them, "
+                 "their sampling noise outweighs their signal there, or their sd exceeds 10%% of the range)\n",
                  JoinNames(ev.uncertainty.undetermined).c_str());
   }
   WriteTargets(e, out);
