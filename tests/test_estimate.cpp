@@ -96,25 +96,20 @@ FurParams<double> TruthExcept(const std::vector<std::pair<int, double>>& changes
   return p;
 }
 
-// The uncertainty's invariants: a reported sd is the images' (at most 10%
-// of the range, the undetermined verdict's threshold) widened by the
-// scatter; "undetermined" names exactly the free parameters left null.
-// Returns how many free parameters are null.
-int ExpectUncertaintyInvariants(const nlohmann::json& r) {
+// The uncertainty's invariants: a reported sd is at least the scatter it
+// is widened by; "undetermined" names exactly the free parameters left null.
+void ExpectUncertaintyInvariants(const nlohmann::json& r) {
   std::vector<std::string> null;
-  for (int i = 0; i < kNumFurParams; ++i) {
-    const std::string name(kFurParamNames[i]);
+  for (const std::string_view name_view : kFurParamNames) {
+    const std::string name(name_view);
     if (r["verdict"][name] == "fixed") continue;
     if (r["uncertainty"][name].is_null()) {
       null.push_back(name);
       continue;
     }
-    const double u = r["uncertainty"][name], s = r["scatter"][name].is_number() ? r["scatter"][name].get<double>() : 0.0;
-    EXPECT_GE(u, s) << name;
-    EXPECT_LE(std::sqrt(u * u - s * s), 0.1 * kFurParamBounds[i].range() * (1 + 1e-12)) << name;
+    if (r["scatter"][name].is_number()) EXPECT_GE(r["uncertainty"][name], r["scatter"][name]) << name;
   }
   EXPECT_EQ(r["undetermined"], nlohmann::json(null));
-  return int(null.size());
 }
 
 std::string FixAllBut(const std::vector<int>& free) {
@@ -339,6 +334,7 @@ TEST_F(EstimateTest, ResultJsonHasTheDocumentedSchema) {
   }
   for (const char* key : {"batch", "spp", "deriv_spp", "lr", "sampling"}) EXPECT_FALSE(r["settings"].contains(key)) << key;
   EXPECT_EQ(r["settings"]["fixed"].size(), size_t(kNumFurParams - 1));
+  EXPECT_EQ(r["settings"]["uncertainty_spp"], r["settings"]["lm_deriv_spp"]);  // by default the LM's
   EXPECT_EQ(History(dir_ / "schema" / "history.csv").size(), 2u);
 }
 

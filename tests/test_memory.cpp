@@ -236,6 +236,9 @@ TEST_F(MemoryCli, SettingsThatCannotFitAreRefusedBeforeAnyWork) {
                 out);
   ExpectRefused(EstimateArgs("refused", "--lm-deriv-spp 1048576") + limit,
                 {"2048 pixels x --lm-deriv-spp 1048576 paths (the uncertainty)"}, out);
+  // Its own path count, when given, is the one named.
+  ExpectRefused(EstimateArgs("refused", "--uncertainty-spp 1048576") + limit,
+                {"2048 pixels x --uncertainty-spp 1048576 paths (the uncertainty)"}, out);
   // Without the flag the machine's own limit applies.
   ExpectRefused(EstimateArgs("refused", "--lm-pixels 4194304 --lm-spp 1048576"),
                 {"--lm-pixels 545 x 1048832 paths", " available ("}, out);

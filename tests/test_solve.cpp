@@ -17,7 +17,6 @@
 #include "solve/probe.h"
 #include "solve/run_record.h"
 #include "solve/target_cache.h"
-#include "solve/uncertainty.h"
 #include "test_support.h"
 
 namespace hairceres {
@@ -95,17 +94,6 @@ TEST(TailScatter, IsTheSdOfTheAveragedIteratesAndNullBelowTwo) {
   EXPECT_FALSE(sd[kG]);
   EXPECT_FALSE(TailScatter(std::vector<FurParams<double>>(5, init), {})[kEta]);  // a tail of one
   EXPECT_TRUE(TailScatter(std::vector<FurParams<double>>(6, init), {})[kEta]);
-}
-
-// A reported sd above 10% of the range is the undetermined verdict's.
-TEST(SdDetermines, UpToTenPercentOfTheRange) {
-  EXPECT_TRUE(SdDetermines(kAlpha, 0.99));   // range 10: 9.9%
-  EXPECT_FALSE(SdDetermines(kAlpha, 1.01));
-  EXPECT_TRUE(SdDetermines(kEta, 0.098));    // range 0.99
-  EXPECT_FALSE(SdDetermines(kEta, 0.1));
-  EXPECT_TRUE(SdDetermines(kKappa, 0.0));
-  EXPECT_FALSE(SdDetermines(kG, std::numeric_limits<double>::quiet_NaN()));
-  EXPECT_FALSE(SdDetermines(kG, std::numeric_limits<double>::infinity()));
 }
 
 TEST(LmStarts, TheStartTheCentreThenRandomPointsInsideTheBoundsWithFixedParametersKept) {

@@ -127,6 +127,9 @@ void AddEvaluationFlags(CLI::App& app, EvaluationOptions* o) {
       ->check(CLI::Range(1, 1 << 24));
   app.add_option("--initial-spp", o->initial_spp, "Paths per pixel of the initial values' render, at most --eval-spp")
       ->check(CLI::Range(1, 1 << 24));
+  app.add_option("--uncertainty-spp", o->uncertainty_spp,
+                 "Paths per pixel of the uncertainty's 2048 pixels (0: --lm-deriv-spp)")
+      ->check(CLI::Range(0, 1 << 20));
 }
 
 // Hidden flags under the former names, so that they fail with the new name

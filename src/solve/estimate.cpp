@@ -84,6 +84,7 @@ nlohmann::json SettingsJson(const EstimateOptions& o, const Experiment& e) {
           {"lm_start_pixels", o.lm.start_pixels},
           {"lm_spp", o.lm.spp},
           {"lm_deriv_spp", o.lm.deriv_spp},
+          {"uncertainty_spp", o.UncertaintySpp()},
           {"lm_inner", o.lm.inner},
           {"lm_step_limit", o.lm.step_limit},
           {"lm_line_search", o.lm.line_search},
@@ -158,12 +159,13 @@ RunRecord Estimate(const Experiment& e, const EstimateOptions& o) {
   const std::filesystem::path out(o.out_dir);
   Evaluation ev;
   if (!result.interrupted) {
-    ev = EvaluateEstimate(e, result.params, result.exposure, o.evaluation, o.lm.deriv_spp, o.seed, out, &result.notes);
+    ev = EvaluateEstimate(e, result.params, result.exposure, o.evaluation, o.UncertaintySpp(), o.seed, out,
+                          &result.notes);
   }
   if (!ev.uncertainty.undetermined.empty()) {
     std::fprintf(stderr,
-                 "warning: the images cannot determine %s (uncertainty null: J is near-singular along them, "
-                 "their sampling noise outweighs their signal there, or their sd exceeds 10%% of the range)\n",
+                 "warning: the images cannot determine %s (uncertainty null: J is near-singular along them, or "
+                 "their sampling noise outweighs their signal there)\n",
                  JoinNames(ev.uncertainty.undetermined).c_str());
   }
   WriteTargets(e, out);

@@ -318,15 +318,15 @@ MemoryPhase RenderMemory(const MemoryModel& m, const std::string& name, const st
   return p;
 }
 
-MemoryPhase UncertaintyMemory(const MemoryModel& m, int deriv_spp) {
+MemoryPhase UncertaintyMemory(const MemoryModel& m, int deriv_spp, const std::string& spp_flag) {
   const double pixels = double(UncertaintyPixels(m.covered));
   MemoryPhase p{"uncertainty", {}};
-  p.items.push_back(Records(m, std::to_string(int(pixels)) + " pixels x --lm-deriv-spp " + std::to_string(deriv_spp) +
+  p.items.push_back(Records(m, std::to_string(int(pixels)) + " pixels x " + spp_flag + " " + std::to_string(deriv_spp) +
                                    " paths (the uncertainty)",
                             pixels, deriv_spp, deriv_spp));
   p.items.push_back({"its residual blocks, covariance and information", pixels * kUncertaintyPixelBytes});
   // Each thread's paths replayed one by one in Jets.
-  p.items.push_back({"--lm-deriv-spp " + std::to_string(deriv_spp) + " per-path derivatives per thread",
+  p.items.push_back({spp_flag + " " + std::to_string(deriv_spp) + " per-path derivatives per thread",
                      double(m.threads) * deriv_spp * sizeof(ceres::Jet<double, kNumFurParams>)});
   p.items.push_back({"the pixel sampler", double(m.covered) * sizeof(PixelRef)});
   return p;
@@ -383,7 +383,10 @@ void AddEstimateMemory(const MemoryModel& m, const EstimateOptions& o, MemoryEst
     est->phases.push_back(RenderMemory(m, "initial render", "--initial-spp", std::min(ev.eval_spp, ev.initial_spp)));
   }
   est->phases.push_back(RenderMemory(m, "estimate render", "--eval-spp", ev.eval_spp));
-  if (ev.uncertainty) est->phases.push_back(UncertaintyMemory(m, o.lm.deriv_spp));
+  if (ev.uncertainty) {
+    est->phases.push_back(
+        UncertaintyMemory(m, o.UncertaintySpp(), ev.uncertainty_spp > 0 ? "--uncertainty-spp" : "--lm-deriv-spp"));
+  }
 }
 
 MemoryLimit AvailableMemory(uint64_t flag) {

@@ -88,7 +88,8 @@ MemoryPhase AdamMemory(const MemoryModel& m, const AdamOptions& o);
 // ten derivative images if asked; `flag` names the paths' flag.
 MemoryPhase RenderMemory(const MemoryModel& m, const std::string& name, const std::string& flag, int spp,
                          bool derivatives = false);
-MemoryPhase UncertaintyMemory(const MemoryModel& m, int deriv_spp);
+// `spp_flag`: the flag that set `deriv_spp`, named when the phase is refused.
+MemoryPhase UncertaintyMemory(const MemoryModel& m, int deriv_spp, const std::string& spp_flag);
 MemoryPhase ProbeMemory(const MemoryModel& m, const ProbeOptions& o);
 // The Fisher information's two path sets, traced kFisherChunk pixels at a
 // time; `flag` names the paths' flag (fisher's --spp, suite's --fisher-spp).

@@ -26,4 +26,8 @@ int LmOptions::BroadOuter() const {
   return broad_outer >= 0 ? broad_outer : int(std::lround(kBroadShare * max_outer));
 }
 
+int EstimateOptions::UncertaintySpp() const {
+  return evaluation.uncertainty_spp > 0 ? evaluation.uncertainty_spp : lm.deriv_spp;
+}
+
 }  // namespace hairceres

@@ -108,6 +108,7 @@ struct EvaluationOptions {
   int initial_spp = 1024;      // at most eval_spp: the start's render is a reference only
   bool render_initial = true;  // initial.exr/png and init_image_rel_mse
   bool uncertainty = true;     // standard deviations from ceres::Covariance
+  int uncertainty_spp = 0;     // paths per pixel of the uncertainty's pass; 0: --lm-deriv-spp
 };
 
 struct EstimateOptions {
@@ -119,6 +120,8 @@ struct EstimateOptions {
   std::string out_dir = "out";
   uint64_t seed = 1;
   double time_budget = 0.0;    // seconds; 0: the solver's own stopping rule
+
+  int UncertaintySpp() const;  // evaluation.uncertainty_spp, or lm.deriv_spp when 0
 };
 
 }  // namespace hairceres

@@ -127,12 +127,6 @@ FisherBounds BoundsAtEstimate(const Experiment& e, const std::vector<PixelRef>& 
 
 }  // namespace
 
-bool SdDetermines(int param, double sd) {
-  CHECK_GE(param, 0);
-  CHECK_LT(param, kNumFurParams);
-  return VerdictOf(100.0 * sd / kFurParamBounds[param].range()) != Verdict::kUndetermined;
-}
-
 Uncertainty EstimateUncertainty(const Experiment& e, const FurParams<double>& p, const Exposures& exposure,
                                 int deriv_spp, uint64_t seed, std::vector<std::string>* notes) {
   Uncertainty u;
@@ -196,10 +190,6 @@ Uncertainty EstimateUncertainty(const Experiment& e, const FurParams<double>& p,
     }
     double sd = std::sqrt(var) * *widen[i];
     if (bounds.sd[i]) sd = std::max(sd, *bounds.sd[i]);
-    if (!SdDetermines(i, sd)) {
-      u.undetermined.push_back(std::string(kFurParamNames[i]));
-      continue;
-    }
     u.sd[i] = sd;
   }
   // An exposure's: s times its log's (not widened by the Jacobians' noise).

@@ -2,7 +2,8 @@
 """Coverage of the reported uncertainty over kept suite runs, and of the same
 uncertainty widened by the scatter of the iterates the estimate averages.
 
-usage: coverage.py LABEL=DIR=SUITE_JSON ...   (DIR/<truth>/{result.json,history.csv})
+usage: coverage.py LABEL=DIR=SUITE_JSON ...   (DIR/<truth>/{result.json,history.csv}; DIR "suite": the
+suite's own runs, SUITE_DIR/default/<truth>/seed/)
 
 A parameter counts when the bound at its truth (the suite's fisher) is <= 2% of
 its range (add --resolved to also require the bound to be resolved). For each
@@ -38,12 +39,13 @@ for arg in args:
     n = null = rep = wid = 0
     misses = []
     for t in ["seed", "uniform1", "uniform2", "light1", "light2"]:
-        f = os.path.join(d, t, "result.json")
+        run_dir = os.path.join(os.path.dirname(suite), "default", t, "seed") if d == "suite" else os.path.join(d, t)
+        f = os.path.join(run_dir, "result.json")
         if t not in runs or not os.path.exists(f):
             continue
         p = runs[t]["params"]
         r = json.load(open(f))
-        s = tail_sd(os.path.join(d, t, "history.csv"))
+        s = tail_sd(os.path.join(run_dir, "history.csv"))
         for k in names:
             b = p[k]["bound_percent_of_range"]
             if b is None or b > 2 or (resolved_only and not p[k].get("bound_resolved", True)):
@@ -51,6 +53,8 @@ for arg in args:
             n += 1
             e = abs(r["params"][k] - r["truth"][k])
             sigma = r["uncertainty"].get(k)
+            if sigma is not None and r.get("scatter", {}).get(k) is not None:  # already widened (464720c on)
+                sigma = math.sqrt(max(0.0, sigma ** 2 - r["scatter"][k] ** 2))
             if sigma is None:
                 null += 1
                 continue
