@@ -303,19 +303,17 @@ TEST_F(EstimateTest, ResultJsonHasTheDocumentedSchema) {
   // lists the parameters whose uncertainty is null.
   ASSERT_TRUE(r["verdict"].is_object());
   EXPECT_EQ(r["verdict"]["beta_m"], "fixed");
-  std::vector<std::string> undetermined;
   for (const std::string_view name_view : kFurParamNames) {
     const std::string name(name_view);
     ASSERT_TRUE(r["verdict"][name].is_string()) << name;
     ASSERT_TRUE(VerdictFromName(r["verdict"][name].get<std::string>())) << name;
-    if (r["verdict"][name] != "fixed" && r["uncertainty"][name].is_null()) undetermined.push_back(name);
     ASSERT_TRUE(r["verdict_resolved"][name].is_boolean()) << name;
     // A resolved "undetermined" verdict is reported undetermined.
     if (r["verdict"][name] == "undetermined" && r["verdict_resolved"][name] == true) {
       EXPECT_TRUE(r["uncertainty"][name].is_null()) << name;
     }
   }
-  EXPECT_EQ(r["undetermined"], nlohmann::json(undetermined));
+  ExpectUncertaintyInvariants(r);
   EXPECT_TRUE(r["image_rel_mse"].is_number());
   EXPECT_GE(r["image_rel_mse"].get<double>(), 0.0);
   EXPECT_TRUE(r["wall_seconds"].is_number());
